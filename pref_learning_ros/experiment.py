@@ -1,0 +1,153 @@
+"""The paper's simulation protocol (spec §6): many runs of Algorithm 1 with a simulated user.
+
+Every run ``r`` derives three independent random streams from ``(seed, r)``: the user's true
+weights, the bank Ω, and the user's answers (plus one for the random selector). Anything that
+reproduces a run (the ROS nodes included) uses ``run_streams`` to get the same numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Callable, Optional
+
+import numpy as np
+
+from .bank import Bank
+from .learning import Learner
+from .metrics import easiness, normalised_path_error, path_error, weight_error
+from .model import utility
+from .scenario import Scenario
+from .users import SimulatedUser, make_choice_model
+
+METRICS = ('path_error', 'weight_error', 'easiness', 'normalised_path_error', 'open_regret')
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    method: str = 'regret'
+    runs: int = 200
+    iterations: int = 10
+    seed: int = 0
+    bank_size: Optional[int] = None       # None: the scenario's learning.bank_size
+    p: Optional[float] = None             # None: the scenario's learning.p
+    form: str = 'excess'
+    user_model: str = 'logistic'
+    temperature: float = 1.0
+    pair: Optional[int] = None            # None: run r uses start-goal pair r mod n_pairs
+
+
+@dataclass(frozen=True)
+class RunStreams:
+    user: np.random.Generator
+    bank: np.random.Generator
+    answers: np.random.Generator
+    selector_seed: int
+
+
+def run_streams(seed: int, run: int) -> RunStreams:
+    """The independent random streams of run ``run`` under base seed ``seed``."""
+    ss = np.random.SeedSequence([int(seed), int(run)])
+    user, bank, answers, sel = ss.spawn(4)
+    return RunStreams(np.random.default_rng(user), np.random.default_rng(bank),
+                      np.random.default_rng(answers), int(sel.generate_state(1)[0]))
+
+
+def true_weights(scenario: Scenario, seed: int, run: int) -> np.ndarray:
+    return scenario.weight_space.sample(run_streams(seed, run).user, 1)[0]
+
+
+def build_bank(scenario: Scenario, pair: int, weights: np.ndarray) -> Bank:
+    return Bank.build(weights, scenario.planner(pair).optimal_paths(weights), scenario.sense)
+
+
+def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, Any]:
+    """One run of Algorithm 1; returns its record (true weights, pairs, answers, errors)."""
+    st = run_streams(cfg.seed, run)
+    pair = cfg.pair if cfg.pair is not None else run % len(scenario.start_goal_pairs)
+    planner = scenario.planner(pair)
+    sense = scenario.sense
+    n_bank = cfg.bank_size or scenario.bank_size
+    p = cfg.p if cfg.p is not None else scenario.p
+
+    w_u = scenario.weight_space.sample(st.user, 1)[0]
+    bank = build_bank(scenario, pair, scenario.weight_space.sample(st.bank, n_bank))
+    u_bank = utility(bank.features, w_u, sense)
+    u_star = max(planner.optimal_path(w_u).utility(w_u, sense), float(u_bank.max()))
+    u_min = float(u_bank.min())
+    learner = Learner(bank, p=p, form=cfg.form, method=cfg.method, seed=st.selector_seed)
+    user = SimulatedUser(w_u, sense, make_choice_model(cfg.user_model, cfg.temperature, p),
+                         st.answers)
+
+    rec: dict[str, Any] = {'run': run, 'start_goal': pair, 'true_weights': w_u.tolist(),
+                           'distinct_paths': bank.n_paths, 'optimum_nonpositive': u_star <= 0,
+                           'queries': [], 'answers': [], 'fallbacks': 0,
+                           **{m: [] for m in METRICS}}
+    for _ in range(cfg.iterations):
+        q = learner.select()
+        fa = bank.paths[bank.path_of[q.i]].features
+        fb = bank.paths[bank.path_of[q.j]].features
+        choice = user.choose(fa, fb)
+        learner.answer(q.id, choice)
+        w_hat = learner.estimate()
+        u_k = planner.optimal_path(w_hat).utility(w_u, sense)
+        rec['queries'].append([q.i, q.j])
+        rec['answers'].append('AB'[choice])
+        rec['fallbacks'] += int(q.fallback)
+        rec['easiness'].append(easiness(float(utility(fa, w_u, sense)),
+                                        float(utility(fb, w_u, sense)), cfg.temperature))
+        rec['path_error'].append(path_error(u_k, u_star))
+        rec['normalised_path_error'].append(normalised_path_error(u_k, u_star, u_min))
+        rec['weight_error'].append(weight_error(w_hat, w_u))
+        rec['open_regret'].append(learner.open_regret)
+    return rec
+
+
+def summarise(records: list[dict[str, Any]], iterations: int) -> dict[str, Any]:
+    """Per-iteration mean, median and quartiles of every metric over the runs."""
+    out: dict[str, Any] = {'iterations': list(range(1, iterations + 1))}
+    for m in METRICS:
+        a = np.array([r[m] for r in records], dtype=float)          # (runs, K)
+        q25, med, q75 = np.percentile(a, [25, 50, 75], axis=0)
+        out[m] = {'mean': a.mean(axis=0).tolist(), 'median': med.tolist(),
+                  'q25': q25.tolist(), 'q75': q75.tolist()}
+    eas = np.array([r['easiness'] for r in records], dtype=float)
+    out['easiness_mean'] = float(eas.mean())
+    out['share_optimum_nonpositive'] = float(np.mean([r['optimum_nonpositive'] for r in records]))
+    out['fallback_queries'] = int(sum(r['fallbacks'] for r in records))
+    return out
+
+
+def _worker(args: tuple[str, SimulationConfig, int]) -> dict[str, Any]:
+    from .scenario import load_scenario
+    source, cfg, run = args
+    scen = _WORKER_CACHE.get(source)
+    if scen is None:
+        scen = _WORKER_CACHE[source] = load_scenario(source)
+    return run_once(scen, cfg, run)
+
+
+_WORKER_CACHE: dict[str, Scenario] = {}
+
+
+def simulate(scenario: Scenario, cfg: SimulationConfig, jobs: int = 1,
+             progress: Optional[Callable[[int], None]] = None) -> dict[str, Any]:
+    """Run ``cfg.runs`` runs (in ``jobs`` processes) and return the JSON-ready result."""
+    if cfg.runs < 1 or cfg.iterations < 1:
+        raise ValueError('runs and iterations must be >= 1')
+    if jobs > 1 and cfg.runs > 1 and scenario.source != '<dict>':
+        import multiprocessing as mp
+        with mp.get_context('spawn').Pool(jobs) as pool:
+            records = []
+            for rec in pool.imap(_worker, [(scenario.source, cfg, r) for r in range(cfg.runs)],
+                                 chunksize=4):
+                records.append(rec)
+                if progress:
+                    progress(1)
+    else:
+        records = []
+        for r in range(cfg.runs):
+            records.append(run_once(scenario, cfg, r))
+            if progress:
+                progress(1)
+    return {'scenario': scenario.name, 'config': asdict(cfg),
+            'summary': summarise(records, cfg.iterations), 'runs': records}

@@ -1,0 +1,290 @@
+"""Learning from pairwise answers: the p-model posterior over Ω and the query selectors.
+
+* ``log_posterior``: the learner's model of spec §3.2/§4. Each answer is right with
+  probability ``p``; a weight is consistent with an answer when the preferred path's utility is
+  at least the other's (ties count as consistent).
+* ``select_max_regret``: probabilistic maximum symmetric regret, the paper's eqs. 12–13,
+  ``argmax_{i,j} π(w_i) π(w_j) [r(w_i, w_j) + r(w_j, w_i)]`` over pairs of Ω with distinct paths,
+  computed in row blocks so memory stays bounded for large banks.
+* ``Learner``: the whole learning state, which follows from Ω and the answer history alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import logging
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .bank import Bank, REGRET_FORMS
+from .model import Sense
+
+log = logging.getLogger(__name__)
+
+METHODS = ('regret', 'deterministic', 'random')
+_SMALL_BANK = 2048            # banks up to this size keep their pair-regret matrix in memory
+
+
+class NoQueryError(RuntimeError):
+    """Raised when Ω holds a single distinct path, so there is nothing to ask."""
+
+
+def consistent(weights: np.ndarray, preferred: np.ndarray, other: np.ndarray, sense: Sense,
+               ) -> np.ndarray:
+    """(k, N) mask: is weight ``j`` consistent with answer ``k`` (``u(pref) ≥ u(other)``)?"""
+    a = int(sense) * (np.atleast_2d(preferred) - np.atleast_2d(other))    # (k, d)
+    margin = a @ np.atleast_2d(weights).T                                  # (k, N)
+    tol = 1e-12 * np.linalg.norm(a, axis=1, keepdims=True) * np.linalg.norm(weights, axis=1)
+    return margin >= -tol
+
+
+def log_posterior(weights: np.ndarray, preferred: np.ndarray, other: np.ndarray,
+                  sense: Sense, p: float) -> np.ndarray:
+    """Unnormalised log posterior over Ω under the p-model, uniform prior (spec §4).
+
+    ``log π(w) = n_consistent · log p + n_inconsistent · log(1 − p)``. With ``p = 1`` (the
+    deterministic learner) this is the limit p → 1: the weights with the fewest violated
+    answers get log-mass 0 and all others −∞, so a noisy answer never empties the belief.
+    """
+    n = np.atleast_2d(weights).shape[0]
+    if np.asarray(preferred).size == 0:
+        return np.zeros(n)
+    ok = consistent(weights, preferred, other, sense)
+    violations = (~ok).sum(axis=0)
+    if p >= 1.0:
+        return np.where(violations == violations.min(), 0.0, -np.inf)
+    return (ok.shape[0] - violations) * np.log(p) + violations * np.log1p(-p)
+
+
+def normalised(log_post: np.ndarray) -> np.ndarray:
+    """Posterior probabilities from log masses (max-shifted, sums to 1)."""
+    w = np.exp(log_post - np.max(log_post))
+    return w / w.sum()
+
+
+def posterior_mean(weights: np.ndarray, log_post: np.ndarray) -> np.ndarray:
+    """The estimate ŵ = Σ π(w_j) w_j / Σ π(w_j) (paper Alg. 1, line 11)."""
+    return normalised(log_post) @ weights
+
+
+@dataclass(frozen=True)
+class Selection:
+    """A chosen pair of bank weights ``(i, j)``, ``i < j``, with distinct paths."""
+
+    i: int
+    j: int
+    value: float             # objective at the pair, with π scaled so that max π = 1
+    fallback: bool = False   # all plausible weights shared one path; see select_max_regret
+
+
+def _pair_valid(path_rows: np.ndarray, path_cols: np.ndarray, rows: np.ndarray,
+                cols: np.ndarray, form: str) -> np.ndarray:
+    upper = cols[None, :] > rows[:, None]
+    if form == 'literal':
+        return upper
+    return upper & (path_rows[:, None] != path_cols[None, :])
+
+
+def pair_regret(bank: Bank, form: str = 'excess') -> np.ndarray:
+    """Symmetric regret ``S[i, j] = r(w_i, w_j) + r(w_j, w_i)`` over Ω, (N, N)."""
+    r = bank.path_regret(form)[bank.path_of]          # r[i, j] = r(w_i, w_j)
+    return r + r.T
+
+
+def select_max_regret(bank: Bank, log_post: np.ndarray, form: str = 'excess',
+                      block: int = 1024, symmetric: Optional[np.ndarray] = None) -> Selection:
+    """Probabilistic maximum symmetric regret over Ω (paper eq. 13).
+
+    Pairs are ``i < j``; in the excess form pairs whose paths are identical are masked (they
+    carry no information), in the literal form only ``i = j`` is. Ties go to the lowest flat
+    index. If every admissible pair scores 0 (all plausible weights share one path), the
+    highest-regret admissible pair is returned with ``fallback=True`` and a log line.
+    ``symmetric`` may pass a precomputed ``pair_regret`` to skip rebuilding it.
+    """
+    if form not in REGRET_FORMS:
+        raise ValueError(f'regret form must be one of {REGRET_FORMS}, got {form!r}')
+    n = bank.size
+    if bank.n_paths < 2:
+        raise NoQueryError('every weight in the bank has the same optimal path')
+    pi = np.exp(log_post - np.max(log_post))
+    po = bank.path_of
+    r_paths = None if symmetric is not None else bank.path_regret(form)     # (P, N)
+    best_v, best_ij = -np.inf, (-1, -1)
+    top_s, top_ij = -np.inf, (-1, -1)                  # for the fallback: unweighted regret
+    for lo in range(0, n, block):
+        hi = min(lo + block, n)
+        rows, cols = np.arange(lo, hi), np.arange(lo, n)
+        if symmetric is not None:
+            s = symmetric[lo:hi, lo:]
+        else:
+            s = r_paths[po[lo:hi]][:, lo:] + r_paths[po[lo:]][:, lo:hi].T
+        valid = _pair_valid(po[lo:hi], po[lo:], rows, cols, form)
+        obj = np.where(valid, (pi[lo:hi, None] * pi[None, lo:]) * s, -np.inf)
+        k = int(np.argmax(obj))
+        if obj.flat[k] > best_v:
+            best_v, best_ij = float(obj.flat[k]), (lo + k // obj.shape[1], lo + k % obj.shape[1])
+        if best_v <= 0.0:
+            sm = np.where(valid, s, -np.inf)
+            k = int(np.argmax(sm))
+            if sm.flat[k] > top_s:
+                top_s, top_ij = float(sm.flat[k]), (lo + k // sm.shape[1], lo + k % sm.shape[1])
+    if best_ij[0] < 0:
+        raise NoQueryError('no admissible pair in the bank')
+    if best_v > 0.0:
+        return Selection(*best_ij, value=best_v)
+    log.info('all plausible weights share one optimal path; asking the highest-regret '
+             'distinct pair instead')
+    return Selection(*top_ij, value=0.0, fallback=True)
+
+
+def select_random(bank: Bank, rng: np.random.Generator) -> Selection:
+    """A uniformly random pair of Ω weights whose optimal paths differ (the baseline)."""
+    if bank.n_paths < 2:
+        raise NoQueryError('every weight in the bank has the same optimal path')
+    for _ in range(10_000):
+        i, j = rng.choice(bank.size, size=2, replace=False)
+        if bank.path_of[i] != bank.path_of[j]:
+            return Selection(int(min(i, j)), int(max(i, j)), value=float('nan'))
+    raise NoQueryError('could not draw a pair with distinct paths')
+
+
+@dataclass(frozen=True)
+class Query:
+    """One question: bank weights ``i`` and ``j``, shown as path A and path B."""
+
+    id: int
+    i: int
+    j: int
+    value: float
+    fallback: bool = False
+
+
+@dataclass(frozen=True)
+class Answer:
+    """A recorded answer: which query, and whether A (0) or B (1) was preferred."""
+
+    query_id: int
+    i: int
+    j: int
+    choice: int
+
+
+@dataclass
+class Learner:
+    """The learning state: Ω, the answers so far, and the selector settings.
+
+    ``method`` is ``regret`` (probabilistic maximum regret with the p-model), ``deterministic``
+    (maximum regret over the feasible set F: the p = 1 limit) or ``random`` (random distinct
+    pairs, p-model belief). Everything else (posterior, estimate, next query) is derived from
+    ``bank`` and ``history``, so ``Learner.replay`` rebuilds an identical learner.
+    """
+
+    bank: Bank
+    p: float = 0.85
+    form: str = 'excess'
+    method: str = 'regret'
+    seed: Optional[int] = None
+    history: list[Answer] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f'method must be one of {METHODS}, got {self.method!r}')
+        if self.form not in REGRET_FORMS:
+            raise ValueError(f'regret form must be one of {REGRET_FORMS}, got {self.form!r}')
+        if not 0.5 < self.p <= 1.0:
+            raise ValueError(f'p must be in (0.5, 1], got {self.p}')
+        self._p_eff = 1.0 if self.method == 'deterministic' else self.p
+        self._rng = np.random.default_rng(self.seed)
+        self._symmetric = (pair_regret(self.bank, self.form)
+                           if self.method != 'random' and self.bank.size <= _SMALL_BANK else None)
+        feats = self.bank.features
+        self._pref = np.empty((0, self.bank.dim))
+        self._other = np.empty((0, self.bank.dim))
+        self._log_post = np.zeros(self.bank.size)
+        self._pending: Optional[Query] = None
+        self._feats = feats
+        answers, self.history = list(self.history), []
+        for a in answers:
+            self._apply(a)
+
+    @classmethod
+    def replay(cls, bank: Bank, history: Sequence[Answer], **settings) -> 'Learner':
+        return cls(bank=bank, history=list(history), **settings)
+
+    # -- belief -------------------------------------------------------------------------------
+    @property
+    def iteration(self) -> int:
+        return len(self.history)
+
+    @property
+    def log_posterior(self) -> np.ndarray:
+        return self._log_post.copy()
+
+    @property
+    def posterior(self) -> np.ndarray:
+        return normalised(self._log_post)
+
+    def estimate(self) -> np.ndarray:
+        """The posterior-mean weight ŵ."""
+        return posterior_mean(self.bank.weights, self._log_post)
+
+    # -- questions ----------------------------------------------------------------------------
+    def select(self) -> Query:
+        """The next query (the same object until it is answered)."""
+        if self._pending is None:
+            if self.method == 'random':
+                s = select_random(self.bank, self._rng)
+            else:
+                s = select_max_regret(self.bank, self._log_post, self.form,
+                                      symmetric=self._symmetric)
+            self._pending = Query(id=self.iteration + 1, i=s.i, j=s.j, value=s.value,
+                                  fallback=s.fallback)
+        return self._pending
+
+    @property
+    def open_regret(self) -> float:
+        """The largest posterior-weighted symmetric regret still open (stopping figure).
+
+        ``max_{i,j} π̃_i π̃_j S_ij`` with π̃ scaled so the most plausible weight has 1: the worst
+        regret between two paths the learner still finds plausible. 0 means all plausible
+        weights agree on one path; more questions then stop paying off.
+        """
+        if self.bank.n_paths < 2:
+            return 0.0
+        if self.method == 'random':
+            s = select_max_regret(self.bank, self._log_post, self.form)
+            return 0.0 if s.fallback else s.value
+        q = self.select()
+        return 0.0 if q.fallback else q.value
+
+    def should_stop(self, threshold: float) -> bool:
+        return self.open_regret <= threshold
+
+    def answer(self, query_id: int, choice: int) -> Answer:
+        """Record the answer to the pending query: ``choice`` 0 prefers A, 1 prefers B.
+
+        Raises ``ValueError`` (and changes nothing) for an unknown query or a bad choice.
+        """
+        q = self._pending
+        if q is None or query_id != q.id:
+            raise ValueError(f'query {query_id} is not the open query '
+                             f"({'none' if q is None else q.id})")
+        if choice not in (0, 1):
+            raise ValueError(f'choice must be 0 (A) or 1 (B), got {choice!r}')
+        a = Answer(query_id=q.id, i=q.i, j=q.j, choice=int(choice))
+        self._apply(a)
+        return a
+
+    def _apply(self, a: Answer) -> None:
+        if not (0 <= a.i < self.bank.size and 0 <= a.j < self.bank.size) or a.choice not in (0, 1):
+            raise ValueError(f'answer {a} does not fit this bank')
+        fa = self._feats[self.bank.path_of[a.i]]
+        fb = self._feats[self.bank.path_of[a.j]]
+        pref, other = (fa, fb) if a.choice == 0 else (fb, fa)
+        self._pref = np.vstack([self._pref, pref])
+        self._other = np.vstack([self._other, other])
+        self._log_post = log_posterior(self.bank.weights, self._pref, self._other,
+                                       self.bank.sense, self._p_eff)
+        self.history.append(a)
+        self._pending = None

@@ -1,0 +1,36 @@
+"""Error metrics of spec §2: weight error, path error (three forms), query easiness."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import expit
+
+
+def weight_error(w_hat: np.ndarray, w_true: np.ndarray) -> float:
+    """``½ (1 − cos(ŵ, w_u)) ∈ [0, 1]`` (paper eq. 3)."""
+    a, b = np.asarray(w_hat, float), np.asarray(w_true, float)
+    cos = float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
+    return 0.5 * (1.0 - min(1.0, max(-1.0, cos)))
+
+
+def path_error(u_path: float, u_star: float, eps: float = 1e-6) -> float:
+    """``(u* − u(P^k)) / max(|u*|, ε)``, never negative (spec §2.2 unified form).
+
+    Equal to the paper's ``c(P^k)/c* − 1`` for costs with c* > 0 and ``1 − R(P^k)/R*`` for
+    rewards with R* > 0; stays finite and ≥ 0 when the optimum is ≤ 0. If the learned path beats
+    the stored optimum (a solver shortfall), the optimum is taken to be the learned path: 0.
+    """
+    u_star = max(float(u_star), float(u_path))
+    return (u_star - float(u_path)) / max(abs(u_star), eps)
+
+
+def normalised_path_error(u_path: float, u_star: float, u_min: float) -> float:
+    """``(u* − u(P^k)) / (u* − u_min) ∈ [0, 1]``: regret as a share of the worst case."""
+    u_star = max(float(u_star), float(u_path))
+    span = u_star - min(float(u_min), float(u_path))
+    return 0.0 if span <= 0 else (u_star - float(u_path)) / span
+
+
+def easiness(u_a: float, u_b: float, temperature: float = 1.0) -> float:
+    """``σ(|u_a − u_b| / T)``: the simulated user's chance of picking the better path (eq. 9)."""
+    return float(expit(abs(float(u_a) - float(u_b)) / temperature))

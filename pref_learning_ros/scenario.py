@@ -1,0 +1,289 @@
+"""Scenario files: a facility (or task) described in YAML, checked, and turned into planners.
+
+The schema is documented in the README ("Scenario file format"). Bundled scenarios live in
+``config/scenarios/<name>.yaml``; ``load_scenario`` takes such a name or a path to a file.
+Every problem is reported as a ``ScenarioError`` naming the file and the offending key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import json
+import os
+from pathlib import Path as FsPath
+from typing import Any, Mapping
+
+import numpy as np
+
+from .lattice import Area, HEADINGS, Lattice, LatticePlanner
+from .model import Sense, WeightSpace
+
+
+class ScenarioError(ValueError):
+    """A scenario name that does not exist, or a scenario file that is malformed."""
+
+
+def scenario_dirs() -> list[FsPath]:
+    """Folders searched for bundled scenarios: the source tree, then installed share/."""
+    here = FsPath(__file__).resolve().parent
+    dirs = [here.parent / 'config' / 'scenarios']
+    env = os.environ.get('PREF_LEARNING_SCENARIOS')
+    if env:
+        dirs.insert(0, FsPath(env))
+    try:  # an installed ROS package keeps its config under share/
+        from importlib import metadata
+        dist = metadata.distribution('pref_learning_ros')
+        dirs.append(FsPath(str(dist.locate_file(''))) / 'share' / 'pref_learning_ros' /
+                    'config' / 'scenarios')
+    except Exception:  # noqa: BLE001 - not installed, or no metadata: source tree only
+        pass
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        if prefix:
+            dirs.append(FsPath(prefix) / 'share' / 'pref_learning_ros' / 'config' / 'scenarios')
+    return dirs
+
+
+def bundled_scenarios() -> list[str]:
+    names: set[str] = set()
+    for d in scenario_dirs():
+        if d.is_dir():
+            names.update(p.stem for p in d.glob('*.yaml'))
+    return sorted(names)
+
+
+@dataclass(frozen=True)
+class StartGoal:
+    start: tuple[int, int, int]
+    goal: tuple[int, int]
+
+
+@dataclass
+class Scenario:
+    """A checked scenario: the lattice, its start-goal pairs and the learning settings."""
+
+    name: str
+    sense: Sense
+    lattice: Lattice
+    start_goal_pairs: tuple[StartGoal, ...]
+    weight_space: WeightSpace
+    bank_size: int = 200
+    p: float = 0.85
+    description: str = ''
+    source: str = '<dict>'
+    _planners: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def dim(self) -> int:
+        return self.lattice.dim
+
+    @property
+    def feature_names(self) -> tuple[str, ...]:
+        return self.lattice.feature_names
+
+    def planner(self, pair: int = 0) -> LatticePlanner:
+        """The exact planner for start-goal pair ``pair`` (built once, then cached)."""
+        if not 0 <= pair < len(self.start_goal_pairs):
+            raise ScenarioError(f'{self.name}: start-goal pair {pair} does not exist '
+                                f'(it has {len(self.start_goal_pairs)})')
+        if pair not in self._planners:
+            sg = self.start_goal_pairs[pair]
+            self._planners[pair] = LatticePlanner(self.lattice, sg.start, sg.goal)
+        return self._planners[pair]
+
+
+def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
+    """Load a bundled scenario by name (``mobile-s``) or any scenario file by path."""
+    text = str(name_or_path)
+    path = FsPath(text)
+    if path.suffix or os.sep in text or (os.altsep and os.altsep in text):
+        if not path.is_file():
+            raise ScenarioError(f'scenario file {text!r} does not exist')
+    else:
+        for d in scenario_dirs():
+            if (d / f'{text}.yaml').is_file():
+                path = d / f'{text}.yaml'
+                break
+        else:
+            raise ScenarioError(f'unknown scenario {text!r}; bundled scenarios: '
+                                f"{', '.join(bundled_scenarios()) or 'none found'}")
+    raw = path.read_text()
+    try:
+        if path.suffix == '.json':
+            data = json.loads(raw)
+        else:
+            import yaml  # PyYAML: needed only to read YAML files
+            data = yaml.safe_load(raw)
+    except Exception as exc:  # noqa: BLE001 - any parse failure is a malformed file
+        raise ScenarioError(f'{path}: cannot parse: {exc}') from None
+    return scenario_from_dict(data, source=str(path))
+
+
+def _need(d: Mapping[str, Any], key: str, where: str) -> Any:
+    if not isinstance(d, Mapping):
+        raise ScenarioError(f'{where}: expected a mapping')
+    if key not in d:
+        raise ScenarioError(f'{where}: missing key {key!r}')
+    return d[key]
+
+
+def _ints(value: Any, n: int, where: str) -> list[int]:
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise ScenarioError(f'{where}: expected a list of {n} integers, got {value!r}')
+    try:
+        out = [int(v) for v in value]
+    except (TypeError, ValueError):
+        raise ScenarioError(f'{where}: expected integers, got {value!r}') from None
+    if any(float(v) != o for v, o in zip(value, out)):
+        raise ScenarioError(f'{where}: expected integers, got {value!r}')
+    return out
+
+
+def _positive(value: Any, where: str, allow_zero: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ScenarioError(f'{where}: expected a number, got {value!r}') from None
+    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise ScenarioError(f"{where}: must be {'>= 0' if allow_zero else '> 0'}, got {value!r}")
+    return v
+
+
+def _occupancy(grid: Mapping[str, Any], src: str) -> np.ndarray:
+    if 'occupancy' in grid:
+        rows = grid['occupancy']
+        if not isinstance(rows, list) or not rows or not all(isinstance(r, str) for r in rows):
+            raise ScenarioError(f'{src}: grid.occupancy must be a list of strings')
+        width = len(rows[0])
+        if any(len(r) != width for r in rows):
+            raise ScenarioError(f'{src}: grid.occupancy rows must all have the same length')
+        bad = set(''.join(rows)) - set('.#')
+        if bad:
+            raise ScenarioError(f"{src}: grid.occupancy may hold only '.' and '#', found "
+                                f'{sorted(bad)}')
+        # written as a picture: the first string is the top row (largest y)
+        occ = np.array([[c == '#' for c in r] for r in rows[::-1]], dtype=bool)
+        for key in ('width', 'height'):
+            if key in grid and int(grid[key]) != occ.shape[1 if key == 'width' else 0]:
+                raise ScenarioError(f'{src}: grid.{key} disagrees with grid.occupancy')
+        return occ
+    width = _ints([_need(grid, 'width', f'{src}: grid')], 1, f'{src}: grid.width')[0]
+    height = _ints([_need(grid, 'height', f'{src}: grid')], 1, f'{src}: grid.height')[0]
+    if width < 1 or height < 1:
+        raise ScenarioError(f'{src}: grid width and height must be >= 1')
+    occ = np.zeros((height, width), dtype=bool)
+    for k, rect in enumerate(grid.get('obstacles', []) or []):
+        x0, x1, y0, y1 = _ints(rect, 4, f'{src}: grid.obstacles[{k}]')
+        if not (0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height):
+            raise ScenarioError(f'{src}: grid.obstacles[{k}] {rect} lies outside the '
+                                f'{width}x{height} grid')
+        occ[y0:y1, x0:x1] = True
+    return occ
+
+
+def _heading(value: Any, where: str) -> int:
+    if isinstance(value, str) and value.strip().upper() in HEADINGS:
+        return HEADINGS.index(value.strip().upper())
+    if isinstance(value, int) and 0 <= value < 4:
+        return value
+    raise ScenarioError(f'{where}: heading must be one of {HEADINGS} (or 0-3), got {value!r}')
+
+
+def scenario_from_dict(data: Any, source: str = '<dict>') -> Scenario:
+    """Check a parsed scenario mapping and build the scenario; see the README for the schema."""
+    src = source
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f'{src}: a scenario file must hold a mapping at the top level')
+    name = str(_need(data, 'name', src))
+    env = data.get('environment', 'lattice')
+    if env != 'lattice':
+        raise ScenarioError(f'{src}: environment {env!r} is not supported (known: lattice)')
+    try:
+        sense = Sense.parse(data.get('sense', 'cost'))
+    except ValueError as exc:
+        raise ScenarioError(f'{src}: {exc}') from None
+    if sense is not Sense.COST:
+        raise ScenarioError(f'{src}: lattice scenarios are cost tasks (sense: cost)')
+
+    grid = _need(data, 'grid', src)
+    occ = _occupancy(grid, src)
+    cell = _positive(_need(grid, 'cell_size', f'{src}: grid'), f'{src}: grid.cell_size')
+    origin = grid.get('origin', [0.0, 0.0])
+    if not isinstance(origin, (list, tuple)) or len(origin) != 2:
+        raise ScenarioError(f'{src}: grid.origin must be [x, y]')
+
+    areas_raw = _need(data, 'areas', src)
+    if isinstance(areas_raw, Mapping):
+        items = list(areas_raw.items())
+    elif isinstance(areas_raw, list):
+        items = [(_need(a, 'name', f'{src}: areas[{k}]'), _need(a, 'cells', f'{src}: areas[{k}]'))
+                 for k, a in enumerate(areas_raw)]
+    else:
+        raise ScenarioError(f'{src}: areas must be a mapping of name to [x0, x1, y0, y1]')
+    areas = [Area(str(n), *_ints(r, 4, f'{src}: areas.{n}')) for n, r in items]
+
+    lat_cfg = data.get('lattice', {}) or {}
+    if int(lat_cfg.get('headings', 4)) != 4:
+        raise ScenarioError(f'{src}: lattice.headings: only 4 headings are supported')
+    speed = _positive(lat_cfg.get('speed', 1.0), f'{src}: lattice.speed')
+    t_rot = _positive(lat_cfg.get('rotation_time', 20.0), f'{src}: lattice.rotation_time',
+                      allow_zero=True)
+    try:
+        lattice = Lattice(occ, cell, areas, speed, t_rot,
+                          origin=(float(origin[0]), float(origin[1])))
+    except ValueError as exc:
+        raise ScenarioError(f'{src}: {exc}') from None
+
+    pairs_raw = _need(data, 'start_goal_pairs', src)
+    if not isinstance(pairs_raw, list) or not pairs_raw:
+        raise ScenarioError(f'{src}: start_goal_pairs must be a non-empty list')
+    pairs = []
+    for k, pr in enumerate(pairs_raw):
+        where = f'{src}: start_goal_pairs[{k}]'
+        st = _need(pr, 'start', where)
+        if not isinstance(st, (list, tuple)) or len(st) != 3:
+            raise ScenarioError(f'{where}.start must be [x, y, heading]')
+        sx, sy = _ints(st[:2], 2, f'{where}.start')
+        gx, gy = _ints(_need(pr, 'goal', where), 2, f'{where}.goal')
+        pairs.append(StartGoal((sx, sy, _heading(st[2], f'{where}.start')), (gx, gy)))
+
+    wcfg = data.get('weights', {}) or {}
+    dim = lattice.dim
+    kind = wcfg.get('distribution', 'cone')
+    try:
+        if kind == 'cone':
+            eta = float(wcfg.get('eta', 0.1))
+            if not 0.0 < eta <= 1.0:
+                raise ValueError(f'weights.eta must be in (0, 1], got {eta}')
+            g = np.zeros((dim, dim))
+            g[0, -1] = 1.0                                 # w_time > 0
+            for i in range(dim - 1):                       # w_i >= -(1 - eta) w_time / v
+                g[i + 1, i] = 1.0
+                g[i + 1, -1] = (1.0 - eta) / speed
+            space = WeightSpace(dim, 'cone', cone=g)
+        elif kind == 'box':
+            space = WeightSpace(dim, 'box', lower=np.asarray(wcfg.get('lower', -1.0), float),
+                                upper=np.asarray(wcfg.get('upper', 1.0), float))
+        elif kind == 'sphere':
+            space = WeightSpace(dim, 'sphere')
+        else:
+            raise ValueError(f'weights.distribution must be sphere, box or cone, got {kind!r}')
+    except ValueError as exc:
+        raise ScenarioError(f'{src}: {exc}') from None
+
+    learn = data.get('learning', {}) or {}
+    bank_size = int(learn.get('bank_size', 200))
+    p = float(learn.get('p', 0.85))
+    if bank_size < 2:
+        raise ScenarioError(f'{src}: learning.bank_size must be >= 2')
+    if not 0.5 < p <= 1.0:
+        raise ScenarioError(f'{src}: learning.p must be in (0.5, 1]')
+
+    scen = Scenario(name=name, sense=sense, lattice=lattice, start_goal_pairs=tuple(pairs),
+                    weight_space=space, bank_size=bank_size, p=p,
+                    description=str(data.get('description', '')), source=src)
+    for k in range(len(pairs)):  # start/goal in free cells, goal reachable: checked here
+        try:
+            scen.planner(k)
+        except ValueError as exc:
+            raise ScenarioError(f'{src}: start_goal_pairs[{k}]: {exc}') from None
+    return scen

@@ -1,0 +1,86 @@
+"""Simulated users: who answers a query, and how (spec §3.1–§3.2).
+
+Each model maps the two paths' utilities for the user's hidden weight, ``u_a`` and ``u_b``,
+to the probability of answering A. Answers are 0 for A and 1 for B.
+
+* ``LogisticUser``: ``P(A) = σ((u_a − u_b) / T)``, the paper's eq. 9 with a temperature ``T``
+  (T = 1 is the paper). In the utility convention the sign is right for costs and rewards alike:
+  for costs this is ``e^{−c_a} / (e^{−c_a} + e^{−c_b})``.
+* ``PStepUser``: the better path with probability ``p`` (ties count as A better), as the
+  Regret learner assumes.
+* ``DeterministicUser``: always the better path (ties: A).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import expit
+
+from .model import Sense, check_weights, utility
+
+
+@dataclass(frozen=True)
+class LogisticUser:
+    temperature: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not self.temperature > 0:
+            raise ValueError('temperature must be > 0')
+
+    def prob_a(self, u_a: float, u_b: float) -> float:
+        return float(expit((u_a - u_b) / self.temperature))
+
+
+@dataclass(frozen=True)
+class PStepUser:
+    p: float = 0.85
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.p <= 1.0:
+            raise ValueError('p must be in [0, 1]')
+
+    def prob_a(self, u_a: float, u_b: float) -> float:
+        return self.p if u_a >= u_b else 1.0 - self.p
+
+
+@dataclass(frozen=True)
+class DeterministicUser:
+    def prob_a(self, u_a: float, u_b: float) -> float:
+        return 1.0 if u_a >= u_b else 0.0
+
+
+ChoiceModel = LogisticUser | PStepUser | DeterministicUser
+
+
+def make_choice_model(name: str, temperature: float = 1.0, p: float = 0.85) -> ChoiceModel:
+    if name == 'logistic':
+        return LogisticUser(temperature)
+    if name == 'pstep':
+        return PStepUser(p)
+    if name == 'deterministic':
+        return DeterministicUser()
+    raise ValueError(f"user model must be logistic, pstep or deterministic, got {name!r}")
+
+
+@dataclass
+class SimulatedUser:
+    """A user with hidden true weights who answers by a choice model."""
+
+    weights: np.ndarray
+    sense: Sense
+    model: ChoiceModel
+    rng: np.random.Generator
+
+    def __post_init__(self) -> None:
+        self.weights = check_weights(self.weights, np.asarray(self.weights).shape[-1],
+                                     name='true weights')
+
+    def prob_a(self, features_a: np.ndarray, features_b: np.ndarray) -> float:
+        return self.model.prob_a(float(utility(features_a, self.weights, self.sense)),
+                                 float(utility(features_b, self.weights, self.sense)))
+
+    def choose(self, features_a: np.ndarray, features_b: np.ndarray) -> int:
+        """0 if the user picks A, 1 for B."""
+        return 0 if self.rng.random() < self.prob_a(features_a, features_b) else 1
