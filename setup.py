@@ -1,0 +1,34 @@
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'pref_learning_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        (os.path.join('share', package_name, 'config'), glob('config/*.yaml')),
+        (os.path.join('share', package_name, 'config', 'scenarios'),
+         glob('config/scenarios/*.yaml')),
+    ],
+    install_requires=['setuptools', 'numpy', 'scipy', 'PyYAML'],
+    extras_require={
+        'progress': ['tqdm'],
+        'test': ['pytest'],
+    },
+    zip_safe=True,
+    maintainer='pref_learning_ros maintainers',
+    maintainer_email='maintainers@pref-learning-ros.invalid',
+    description='Active preference learning by maximum regret, as ROS 2 nodes',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'pref-learning = pref_learning_ros.cli:main',
+        ],
+    },
+)
