@@ -79,7 +79,9 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
                          st.answers)
 
     rec: dict[str, Any] = {'run': run, 'start_goal': pair, 'true_weights': w_u.tolist(),
-                           'distinct_paths': bank.n_paths, 'optimum_nonpositive': u_star <= 0,
+                           'distinct_paths': bank.n_paths,
+                           # the paper's raw optimum (c* or R*) is s·u*; ratios need it > 0
+                           'optimum_nonpositive': bool(int(sense) * u_star <= 0),
                            'queries': [], 'answers': [], 'fallbacks': 0,
                            **{m: [] for m in METRICS}}
     for _ in range(cfg.iterations):

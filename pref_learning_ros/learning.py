@@ -206,6 +206,8 @@ class Learner:
         self._feats = feats
         answers, self.history = list(self.history), []
         for a in answers:
+            if self.method == 'random':
+                self.select()          # replay the selector's random draws too
             self._apply(a)
 
     @classmethod
