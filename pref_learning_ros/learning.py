@@ -93,20 +93,23 @@ def pair_regret(bank: Bank, form: str = 'excess') -> np.ndarray:
 
 
 def select_max_regret(bank: Bank, log_post: np.ndarray, form: str = 'excess',
-                      block: int = 1024, symmetric: Optional[np.ndarray] = None) -> Selection:
+                      block: Optional[int] = None, symmetric: Optional[np.ndarray] = None
+                      ) -> Selection:
     """Probabilistic maximum symmetric regret over Ω (paper eq. 13).
 
     Pairs are ``i < j``; in the excess form pairs whose paths are identical are masked (they
     carry no information), in the literal form only ``i = j`` is. Ties go to the lowest flat
     index. If every admissible pair scores 0 (all plausible weights share one path), the
     highest-regret admissible pair is returned with ``fallback=True`` and a log line.
-    ``symmetric`` may pass a precomputed ``pair_regret`` to skip rebuilding it.
+    ``symmetric`` may pass a precomputed ``pair_regret`` to skip rebuilding it. ``block`` rows
+    are scored at a time (default: about 2²⁰ pair entries per block, a few MiB per array).
     """
     if form not in REGRET_FORMS:
         raise ValueError(f'regret form must be one of {REGRET_FORMS}, got {form!r}')
     n = bank.size
     if bank.n_paths < 2:
         raise NoQueryError('every weight in the bank has the same optimal path')
+    block = block or max(32, (1 << 20) // n)
     pi = np.exp(log_post - np.max(log_post))
     po = bank.path_of
     r_paths = None if symmetric is not None else bank.path_regret(form)     # (P, N)
@@ -118,7 +121,7 @@ def select_max_regret(bank: Bank, log_post: np.ndarray, form: str = 'excess',
         if symmetric is not None:
             s = symmetric[lo:hi, lo:]
         else:
-            s = r_paths[po[lo:hi]][:, lo:] + r_paths[po[lo:]][:, lo:hi].T
+            s = r_paths[po[lo:hi], lo:] + r_paths[:, lo:hi][po[lo:]].T
         valid = _pair_valid(po[lo:hi], po[lo:], rows, cols, form)
         obj = np.where(valid, (pi[lo:hi, None] * pi[None, lo:]) * s, -np.inf)
         k = int(np.argmax(obj))
