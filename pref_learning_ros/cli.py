@@ -1,7 +1,8 @@
 """The ``pref-learning`` command line (also ``python -m pref_learning_ros``).
 
-Subcommands: ``simulate`` (the paper's protocol, JSON out), ``plan`` (an optimal path for
-given weights), ``scenarios`` (bundled scenario names), ``check`` (validate a scenario file).
+Subcommands: ``simulate`` (the paper's protocol, JSON out), ``compare`` (two result files,
+per iteration, with a Mann-Whitney test), ``plan`` (an optimal path for given weights),
+``scenarios`` (bundled scenario names), ``check`` (validate a scenario file).
 Bad input ends with a one-line ``pref-learning: error: ...`` message and exit code 2.
 """
 
@@ -111,6 +112,32 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Per-iteration path error of two result files, with a one-sided Mann-Whitney U test."""
+    from scipy.stats import mannwhitneyu
+    res = []
+    for f in (args.first, args.second):
+        try:
+            with open(f) as fh:
+                res.append(json.load(fh))
+        except (OSError, ValueError) as exc:
+            raise ValueError(f'cannot read result file {f}: {exc}') from None
+    a, b = (np.array([r[args.metric] for r in x['runs']], dtype=float) for x in res)
+    if a.shape[1] != b.shape[1]:
+        raise ValueError('the two result files have different iteration counts')
+    na, nb = (x['config']['method'] for x in res)
+    print(f'{args.metric}: {na} ({a.shape[0]} runs) vs {nb} ({b.shape[0]} runs); '
+          f'p = one-sided Mann-Whitney U that {na} is lower')
+    print(' k   mean A  mean B   median A median B   p')
+    for k in range(a.shape[1]):
+        p = mannwhitneyu(a[:, k], b[:, k], alternative='less').pvalue
+        print(f'{k + 1:2d}  {a[:, k].mean():7.4f} {b[:, k].mean():7.4f}   '
+              f'{np.median(a[:, k]):8.4f} {np.median(b[:, k]):8.4f}   {p:.3g}')
+    p_all = mannwhitneyu(a.mean(axis=1), b.mean(axis=1), alternative='less').pvalue
+    print(f'per-run mean over all iterations: {a.mean():.4f} vs {b.mean():.4f}, p = {p_all:.3g}')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='pref-learning', description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest='command', required=True)
@@ -139,6 +166,13 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument('--weights', required=True, help='comma-separated weights, one per feature')
     pp.add_argument('--start-goal', type=int, default=0)
     pp.set_defaults(func=cmd_plan)
+
+    mp = sub.add_parser('compare', help='compare two simulate result files per iteration')
+    mp.add_argument('first')
+    mp.add_argument('second')
+    mp.add_argument('--metric', default='path_error',
+                    choices=('path_error', 'weight_error', 'easiness', 'normalised_path_error'))
+    mp.set_defaults(func=cmd_compare)
 
     sub.add_parser('scenarios', help='list bundled scenarios').set_defaults(func=cmd_scenarios)
 

@@ -74,3 +74,17 @@ def test_plan_prints_the_optimal_path(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out['poses'][0][:2] == [15.0, 375.0]          # centre of cell (0, 12), 30 m cells
     assert out['cost'] > 0
+
+
+def test_compare_two_result_files(tmp_path, capsys):
+    files = []
+    for method in ('regret', 'random'):
+        f = tmp_path / f'{method}.json'
+        main(['simulate', '--method', method, '--runs', '6', '--iterations', '2', '--quiet',
+              '--out', str(f)])
+        files.append(str(f))
+    capsys.readouterr()
+    assert main(['compare', *files]) == 0
+    out = capsys.readouterr().out
+    assert 'regret (6 runs) vs random (6 runs)' in out and 'p = ' in out
+    assert main(['compare', files[0], str(tmp_path / 'missing.json')]) == 2
