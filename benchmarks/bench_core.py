@@ -1,4 +1,5 @@
-"""Core benchmarks (issue 2): regret selection, its posterior update, and lattice planning.
+"""
+Core benchmarks (issue 2): regret selection, its posterior update, and lattice planning.
 
 Run with ``./run bench`` or ``python benchmarks/bench_core.py``. Prints medians over repeats;
 the machine is shared, so compare figures from one run rather than across runs.

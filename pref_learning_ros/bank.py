@@ -1,4 +1,5 @@
-"""The bank Ω: sampled weights with their optimal paths, and the regret between them.
+"""
+The bank Ω: sampled weights with their optimal paths, and the regret between them.
 
 This module holds the paper's regret (eqs. 4, 10–11) in one place, written in the utility
 convention ``u = s·φ·w`` of ``model.py``:
@@ -17,14 +18,15 @@ from typing import Sequence
 
 import numpy as np
 
-from .model import Path, Sense, check_weights, dedupe_features, utility
+from .model import check_weights, dedupe_features, Path, Sense, utility
 
 REGRET_FORMS = ('excess', 'literal')
 
 
 @dataclass(frozen=True)
 class Bank:
-    """Ω: ``weights[j]`` with optimal path ``paths[path_of[j]]``; paths are distinct by features.
+    """
+    Ω: ``weights[j]`` with optimal path ``paths[path_of[j]]``; paths are distinct by features.
 
     Build it with ``Bank.build`` so that the look-up step has been applied: every weight's path
     is the best of all bank paths for that weight, hence ``u*`` is maximal and regrets ≥ 0.
@@ -91,7 +93,8 @@ class Bank:
 
 def regret(u: np.ndarray, u_star: np.ndarray, sense: Sense, form: str = 'excess',
            eps: float | None = None) -> np.ndarray:
-    """The paper's regret of paths with utilities ``u`` (…, N) against optima ``u_star`` (N,).
+    """
+    Compute the paper's regret of paths with utilities ``u`` (…, N) against optima ``u_star`` (N,).
 
     ``excess``: ``(u* − u) / max(|u*|, ε)``, never negative when ``u* ≥ u``.
     ``literal``: ``c/c*`` for costs (``u/u*``), ``1 − R/R*`` for rewards (``1 − u/u*``).

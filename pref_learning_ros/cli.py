@@ -1,4 +1,5 @@
-"""The ``pref-learning`` command line (also ``python -m pref_learning_ros``).
+"""
+The ``pref-learning`` command line (also ``python -m pref_learning_ros``).
 
 Subcommands: ``simulate`` (the paper's protocol, JSON out), ``compare`` (two result files,
 per iteration, with a Mann-Whitney test), ``plan`` (an optimal path for given weights),
@@ -18,13 +19,13 @@ import numpy as np
 
 from .learning import METHODS
 from .model import check_weights
-from .scenario import ScenarioError, bundled_scenarios, load_scenario
+from .scenario import bundled_scenarios, load_scenario, ScenarioError
 
 EXIT_USAGE = 2
 
 
 def _progress(total: int, desc: str, enabled: bool):
-    """A tqdm bar on stderr, or a no-op when tqdm is missing or output is not wanted."""
+    """Make a tqdm bar on stderr, or a no-op when tqdm is missing or output is not wanted."""
     if not enabled:
         return None, lambda: None
     try:

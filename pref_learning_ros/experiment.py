@@ -1,4 +1,5 @@
-"""The paper's simulation protocol (spec §6): many runs of Algorithm 1 with a simulated user.
+"""
+The paper's simulation protocol (spec §6): many runs of Algorithm 1 with a simulated user.
 
 Every run ``r`` derives three independent random streams from ``(seed, r)``: the user's true
 weights, the bank Ω, and the user's answers (plus one for the random selector). Anything that
@@ -17,7 +18,7 @@ from .learning import Learner
 from .metrics import easiness, normalised_path_error, path_error, weight_error
 from .model import utility
 from .scenario import Scenario
-from .users import SimulatedUser, make_choice_model
+from .users import make_choice_model, SimulatedUser
 
 METRICS = ('path_error', 'weight_error', 'easiness', 'normalised_path_error', 'open_regret')
 
@@ -45,7 +46,7 @@ class RunStreams:
 
 
 def run_streams(seed: int, run: int) -> RunStreams:
-    """The independent random streams of run ``run`` under base seed ``seed``."""
+    """Return the independent random streams of run ``run`` under base seed ``seed``."""
     ss = np.random.SeedSequence([int(seed), int(run)])
     user, bank, answers, sel = ss.spawn(4)
     return RunStreams(np.random.default_rng(user), np.random.default_rng(bank),

@@ -1,4 +1,5 @@
-"""Exact shortest paths on a 4-heading state lattice over a grid map (spec §7.3.4).
+"""
+Exact shortest paths on a 4-heading state lattice over a grid map (spec §7.3.4).
 
 A state is ``(x, y, h)``: a free cell and a heading ``h ∈ {E, N, W, S}``. The motion primitives
 are *forward one cell* (length ``cell_size``, time ``cell_size / speed``) into a free in-bounds
@@ -17,7 +18,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .model import Path, Sense, check_weights
+from .model import check_weights, Path, Sense
 
 HEADINGS = ('E', 'N', 'W', 'S')
 _STEP = np.array([(1, 0), (0, 1), (-1, 0), (0, -1)])
@@ -35,7 +36,8 @@ class Area:
 
 
 class Lattice:
-    """The state lattice of a grid: states, edges and per-edge features.
+    """
+    The state lattice of a grid: states, edges and per-edge features.
 
     ``occupied`` is a boolean array indexed ``[y, x]`` (row 0 is the bottom row, as in
     ``nav_msgs/OccupancyGrid``). Cells may belong to at most one area.
@@ -174,7 +176,7 @@ class LatticePlanner:
         self.feature_names = lattice.feature_names
 
     def optimal_path(self, weights: np.ndarray) -> Path:
-        """The minimum-cost path for one weight vector."""
+        """Plan the minimum-cost path for one weight vector."""
         return self.optimal_paths(np.atleast_2d(check_weights(weights, self.dim)))[0]
 
     def optimal_paths(self, weights: np.ndarray, block: int = 256) -> list[Path]:

@@ -1,4 +1,5 @@
-"""Learning from pairwise answers: the p-model posterior over Ω and the query selectors.
+"""
+Learning from pairwise answers: the p-model posterior over Ω and the query selectors.
 
 * ``log_posterior``: the learner's model of spec §3.2/§4. Each answer is right with
   probability ``p``; a weight is consistent with an answer when the preferred path's utility is
@@ -32,7 +33,7 @@ class NoQueryError(RuntimeError):
 
 def consistent(weights: np.ndarray, preferred: np.ndarray, other: np.ndarray, sense: Sense,
                ) -> np.ndarray:
-    """(k, N) mask: is weight ``j`` consistent with answer ``k`` (``u(pref) ≥ u(other)``)?"""
+    """Return the (k, N) mask: is weight ``j`` consistent with answer ``k``, u(pref) ≥ u(other)."""
     a = int(sense) * (np.atleast_2d(preferred) - np.atleast_2d(other))    # (k, d)
     margin = a @ np.atleast_2d(weights).T                                  # (k, N)
     tol = 1e-12 * np.linalg.norm(a, axis=1, keepdims=True) * np.linalg.norm(weights, axis=1)
@@ -41,7 +42,8 @@ def consistent(weights: np.ndarray, preferred: np.ndarray, other: np.ndarray, se
 
 def log_posterior(weights: np.ndarray, preferred: np.ndarray, other: np.ndarray,
                   sense: Sense, p: float) -> np.ndarray:
-    """Unnormalised log posterior over Ω under the p-model, uniform prior (spec §4).
+    """
+    Unnormalised log posterior over Ω under the p-model, uniform prior (spec §4).
 
     ``log π(w) = n_consistent · log p + n_inconsistent · log(1 − p)``. With ``p = 1`` (the
     deterministic learner) this is the limit p → 1: the weights with the fewest violated
@@ -64,7 +66,7 @@ def normalised(log_post: np.ndarray) -> np.ndarray:
 
 
 def posterior_mean(weights: np.ndarray, log_post: np.ndarray) -> np.ndarray:
-    """The estimate ŵ = Σ π(w_j) w_j / Σ π(w_j) (paper Alg. 1, line 11)."""
+    """Return the estimate ŵ = Σ π(w_j) w_j / Σ π(w_j) (paper Alg. 1, line 11)."""
     return normalised(log_post) @ weights
 
 
@@ -95,7 +97,8 @@ def pair_regret(bank: Bank, form: str = 'excess') -> np.ndarray:
 def select_max_regret(bank: Bank, log_post: np.ndarray, form: str = 'excess',
                       block: Optional[int] = None, symmetric: Optional[np.ndarray] = None
                       ) -> Selection:
-    """Probabilistic maximum symmetric regret over Ω (paper eq. 13).
+    """
+    Probabilistic maximum symmetric regret over Ω (paper eq. 13).
 
     Pairs are ``i < j``; in the excess form pairs whose paths are identical are masked (they
     carry no information), in the literal form only ``i = j`` is. Ties go to the lowest flat
@@ -142,7 +145,7 @@ def select_max_regret(bank: Bank, log_post: np.ndarray, form: str = 'excess',
 
 
 def select_random(bank: Bank, rng: np.random.Generator) -> Selection:
-    """A uniformly random pair of Ω weights whose optimal paths differ (the baseline)."""
+    """Draw a uniformly random pair of Ω weights whose optimal paths differ (the baseline)."""
     if bank.n_paths < 2:
         raise NoQueryError('every weight in the bank has the same optimal path')
     for _ in range(10_000):
@@ -156,7 +159,7 @@ def select_random(bank: Bank, rng: np.random.Generator) -> Selection:
 class Query:
     """One question: bank weights ``i`` and ``j``, shown as path A and path B."""
 
-    id: int
+    id: int  # noqa: A003 - the query id, as shown to the operator
     i: int
     j: int
     value: float
@@ -175,7 +178,8 @@ class Answer:
 
 @dataclass
 class Learner:
-    """The learning state: Ω, the answers so far, and the selector settings.
+    """
+    The learning state: Ω, the answers so far, and the selector settings.
 
     ``method`` is ``regret`` (probabilistic maximum regret with the p-model), ``deterministic``
     (maximum regret over the feasible set F: the p = 1 limit) or ``random`` (random distinct
@@ -231,12 +235,12 @@ class Learner:
         return normalised(self._log_post)
 
     def estimate(self) -> np.ndarray:
-        """The posterior-mean weight ŵ."""
+        """Return the posterior-mean weight ŵ."""
         return posterior_mean(self.bank.weights, self._log_post)
 
     # -- questions ----------------------------------------------------------------------------
     def select(self) -> Query:
-        """The next query (the same object until it is answered)."""
+        """Return the next query (the same object until it is answered)."""
         if self._pending is None:
             if self.method == 'random':
                 s = select_random(self.bank, self._rng)
@@ -249,7 +253,8 @@ class Learner:
 
     @property
     def open_regret(self) -> float:
-        """The largest posterior-weighted symmetric regret still open (stopping figure).
+        """
+        Return the largest posterior-weighted symmetric regret still open (stopping figure).
 
         ``max_{i,j} π̃_i π̃_j S_ij`` with π̃ scaled so the most plausible weight has 1: the worst
         regret between two paths the learner still finds plausible. 0 means all plausible
@@ -267,7 +272,8 @@ class Learner:
         return self.open_regret <= threshold
 
     def answer(self, query_id: int, choice: int) -> Answer:
-        """Record the answer to the pending query: ``choice`` 0 prefers A, 1 prefers B.
+        """
+        Record the answer to the pending query: ``choice`` 0 prefers A, 1 prefers B.
 
         Raises ``ValueError`` (and changes nothing) for an unknown query or a bad choice.
         """

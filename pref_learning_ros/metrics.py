@@ -14,7 +14,8 @@ def weight_error(w_hat: np.ndarray, w_true: np.ndarray) -> float:
 
 
 def path_error(u_path: float, u_star: float, eps: float = 1e-6) -> float:
-    """``(u* − u(P^k)) / max(|u*|, ε)``, never negative (spec §2.2 unified form).
+    """
+    ``(u* − u(P^k)) / max(|u*|, ε)``, never negative (spec §2.2 unified form).
 
     Equal to the paper's ``c(P^k)/c* − 1`` for costs with c* > 0 and ``1 − R(P^k)/R*`` for
     rewards with R* > 0; stays finite and ≥ 0 when the optimum is ≤ 0. If the learned path beats

@@ -1,4 +1,5 @@
-"""Core objects: the utility convention, paths and weight spaces.
+"""
+Core objects: the utility convention, paths and weight spaces.
 
 One sign convention rules the whole core (spec §1): a path's *utility* under a weight is
 ``u(P, w) = s · φ(P) · w`` with ``s = +1`` for reward tasks and ``s = -1`` for cost tasks, so
@@ -33,7 +34,8 @@ class Sense(IntEnum):
 
 
 def utility(features: np.ndarray, weights: np.ndarray, sense: Sense) -> np.ndarray:
-    """Return ``s · φ · wᵀ``: rows of ``features`` against rows of ``weights``.
+    """
+    Return ``s · φ · wᵀ``: rows of ``features`` against rows of ``weights``.
 
     ``features`` is (d,) or (n, d); ``weights`` is (d,) or (m, d). The result has the
     leading shapes of both, e.g. (n, m) for two matrices.
@@ -43,7 +45,8 @@ def utility(features: np.ndarray, weights: np.ndarray, sense: Sense) -> np.ndarr
 
 def check_weights(weights: Sequence[float] | np.ndarray, dim: int, *, name: str = 'weights'
                   ) -> np.ndarray:
-    """Validate a weight vector (or a stack of them) and return it as float64.
+    """
+    Validate a weight vector (or a stack of them) and return it as float64.
 
     Raises ``ValueError`` with a message that says what is wrong: the wrong length, NaN or
     infinite entries, or an all-zero vector (which ranks every path equally).
@@ -63,7 +66,8 @@ def check_weights(weights: Sequence[float] | np.ndarray, dim: int, *, name: str 
 
 @dataclass(frozen=True)
 class Path:
-    """A robot path with the feature vector that scores it.
+    """
+    A robot path with the feature vector that scores it.
 
     ``poses`` holds one row ``(x, y, yaw)`` per pose, in metres and radians in the scenario's
     ``map`` frame. ``times`` (seconds from the start, one per pose) is set where the path has a
@@ -99,7 +103,8 @@ class Path:
 
 
 def dedupe_features(features: np.ndarray, decimals: int = 9) -> tuple[np.ndarray, np.ndarray]:
-    """Group rows of ``features`` that agree after rounding.
+    """
+    Group rows of ``features`` that agree after rounding.
 
     Returns ``(first, inverse)``: ``first[k]`` is the first row index of group ``k`` (groups in
     order of first appearance) and ``inverse[i]`` is the group of row ``i``.
@@ -117,7 +122,8 @@ def dedupe_features(features: np.ndarray, decimals: int = 9) -> tuple[np.ndarray
 
 @dataclass(frozen=True)
 class WeightSpace:
-    """Where weights live and how to sample them (spec §3.1, §4, §7.3.4).
+    """
+    Where weights live and how to sample them (spec §3.1, §4, §7.3.4).
 
     ``kind`` is ``'sphere'`` (uniform on the unit sphere), ``'box'`` (uniform in
     ``[lower, upper]``) or ``'cone'`` (uniform on the unit sphere intersected with the convex
@@ -132,7 +138,7 @@ class WeightSpace:
 
     def __post_init__(self) -> None:
         if self.kind not in ('sphere', 'box', 'cone'):
-            raise ValueError(f"weight space kind must be sphere, box or cone, got {self.kind!r}")
+            raise ValueError(f'weight space kind must be sphere, box or cone, got {self.kind!r}')
         if self.dim < 1:
             raise ValueError('weight dimension must be at least 1')
         if self.kind == 'box':

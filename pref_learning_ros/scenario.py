@@ -1,4 +1,5 @@
-"""Scenario files: a facility (or task) described in YAML, checked, and turned into planners.
+"""
+Scenario files: a facility (or task) described in YAML, checked, and turned into planners.
 
 The schema is documented in the README ("Scenario file format"). Bundled scenarios live in
 ``config/scenarios/<name>.yaml``; ``load_scenario`` takes such a name or a path to a file.
@@ -81,7 +82,7 @@ class Scenario:
         return self.lattice.feature_names
 
     def planner(self, pair: int = 0) -> LatticePlanner:
-        """The exact planner for start-goal pair ``pair`` (built once, then cached)."""
+        """Return the exact planner for start-goal pair ``pair`` (built once, then cached)."""
         if not 0 <= pair < len(self.start_goal_pairs):
             raise ScenarioError(f'{self.name}: start-goal pair {pair} does not exist '
                                 f'(it has {len(self.start_goal_pairs)})')

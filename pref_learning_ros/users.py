@@ -1,4 +1,5 @@
-"""Simulated users: who answers a query, and how (spec §3.1–§3.2).
+"""
+Simulated users: who answers a query, and how (spec §3.1–§3.2).
 
 Each model maps the two paths' utilities for the user's hidden weight, ``u_a`` and ``u_b``,
 to the probability of answering A. Answers are 0 for A and 1 for B.
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import expit
 
-from .model import Sense, check_weights, utility
+from .model import check_weights, Sense, utility
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,7 @@ def make_choice_model(name: str, temperature: float = 1.0, p: float = 0.85) -> C
         return PStepUser(p)
     if name == 'deterministic':
         return DeterministicUser()
-    raise ValueError(f"user model must be logistic, pstep or deterministic, got {name!r}")
+    raise ValueError(f'user model must be logistic, pstep or deterministic, got {name!r}')
 
 
 @dataclass

@@ -4,9 +4,8 @@ import json
 import subprocess
 import sys
 
-import pytest
-
 from pref_learning_ros.cli import main
+import pytest
 
 
 def test_simulate_writes_the_same_file_for_the_same_seed(tmp_path):

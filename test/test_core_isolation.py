@@ -6,7 +6,7 @@ import textwrap
 
 
 def test_core_runs_without_ros_or_yaml():
-    code = textwrap.dedent('''
+    code = textwrap.dedent("""
         import importlib.abc, sys
         BLOCKED = ('rclpy', 'std_msgs', 'nav_msgs', 'geometry_msgs', 'yaml', 'tqdm',
                    'msg_adapters')
@@ -24,7 +24,7 @@ def test_core_runs_without_ros_or_yaml():
         res = experiment.simulate(scen, cfg)
         assert len(res['runs']) == 2
         print('core ok')
-    ''')
+    """)
     import json
     import tempfile
     import yaml

@@ -1,10 +1,9 @@
 """The lattice planner against brute force, and Mobile-S against the spec's calibration."""
 
 import numpy as np
-import pytest
-
 from pref_learning_ros.lattice import Area, Lattice, LatticePlanner
 from pref_learning_ros.scenario import load_scenario
+import pytest
 
 
 def brute_force_min_cost(lattice: Lattice, start: int, goals: set, w: np.ndarray) -> float:
@@ -41,7 +40,7 @@ def test_planner_matches_brute_force(layout):
     lat = Lattice(occ, cell_size=2.0, areas=areas, speed=0.5, rotation_time=3.0)
     planner = LatticePlanner(lat, (0, 0, 0), (w_ - 1, h - 1))
     rng = np.random.default_rng(1)
-    goals = set(int(g) for g in planner.goal_states)
+    goals = {int(g) for g in planner.goal_states}
     for _ in range(6):
         wt = np.concatenate([rng.uniform(-0.4, 1.0, 2), [rng.uniform(0.5, 1.5)]])
         path = planner.optimal_path(wt)

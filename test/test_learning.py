@@ -2,18 +2,17 @@
 
 import logging
 
-import numpy as np
-import pytest
-
 from helpers import random_bank
+import numpy as np
 from pref_learning_ros.bank import Bank, regret
 from pref_learning_ros.learning import (
-    Learner, NoQueryError, log_posterior, posterior_mean, select_max_regret, select_random)
+    Learner, log_posterior, NoQueryError, posterior_mean, select_max_regret, select_random)
 from pref_learning_ros.model import Path, Sense, utility
+import pytest
 
 
 def naive_argmax(bank: Bank, log_post: np.ndarray, form: str):
-    """The paper's eq. 13 as a double loop over Ω, straight from the definitions."""
+    """Compute the paper's eq. 13 as a double loop over Ω, straight from the definitions."""
     n = bank.size
     feats = bank.features
     pi = np.exp(log_post - log_post.max())
@@ -104,8 +103,8 @@ def test_posterior_matches_hand_computation():
     np.testing.assert_allclose(posterior_mean(w, lp), post @ w)
     # the same answers in cost form flip every consistency
     lp_cost = log_posterior(w[:3], pref, other, Sense.COST, p)
-    np.testing.assert_allclose(lp_cost, np.log([(1 - p) * p * (1 - p), p * (1 - p) * p,
-                                                 p * (1 - p) * p]))
+    expect_cost = np.log([(1 - p) * p * (1 - p), p * (1 - p) * p, p * (1 - p) * p])
+    np.testing.assert_allclose(lp_cost, expect_cost)
 
 
 def test_deterministic_limit_keeps_the_least_violating_weights():

@@ -2,11 +2,10 @@
 
 import copy
 
+from pref_learning_ros.scenario import (
+    bundled_scenarios, load_scenario, scenario_dirs, scenario_from_dict, ScenarioError)
 import pytest
 import yaml
-
-from pref_learning_ros.scenario import (
-    ScenarioError, bundled_scenarios, load_scenario, scenario_dirs, scenario_from_dict)
 
 
 @pytest.fixture
