@@ -1,0 +1,214 @@
+"""
+The information-gain baseline ("Entropy", the paper's MEL) and volume removal (spec §5.2–5.3).
+
+As in the published implementation the comparison uses: a logistic answer model, a uniform prior
+on the unit ball (intersected with the admissible cone where a scenario has one), a
+Metropolis–Hastings chain restarted from 0 at every update (step 0.1, burn-in 1000, thinning 50,
+M = 100 kept samples), and a fixed pool of query pairs scored in chunks so memory stays bounded.
+Pairs are given as difference rows ``ψ = s·(φ_A − φ_B)`` in the utility convention, so that
+``P(A) = σ(w·ψ)`` for costs and rewards alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from .learning import Answer, Query
+from .model import Sense
+
+LN2 = float(np.log(2.0))
+
+
+@dataclass(frozen=True)
+class MHSettings:
+    step: float = 0.1
+    burn: int = 1000
+    thin: int = 50
+    samples: int = 100
+
+
+def log_likelihood(w: np.ndarray, psi_rows: np.ndarray) -> np.ndarray:
+    """``Σ_k log σ(w·ψ_k)`` for each row of ``w``: the logistic model of the chosen paths."""
+    return _log_sigmoid(np.atleast_2d(w) @ np.atleast_2d(psi_rows).T).sum(axis=1)
+
+
+def mh_samples(psi_rows: np.ndarray, dim: int, rng: np.random.Generator,
+               cone: Optional[np.ndarray] = None, settings: MHSettings = MHSettings()
+               ) -> np.ndarray:
+    """Draw M posterior samples by random-walk Metropolis–Hastings from ``x0 = 0``.
+
+    The target is the logistic likelihood of the answers (rows ``ψ = s·(φ_pref − φ_other)``)
+    times a uniform prior on the unit ball (and on ``{w : G w ≥ 0}`` if ``cone`` is given).
+    Kept states are chain indices ``burn + thin − 1, burn + 2·thin − 1, …``; a rejected
+    proposal repeats the current state, as in the published sampler.
+    """
+    psi = np.asarray(psi_rows, dtype=float).reshape(-1, dim)
+    n_steps = settings.burn + settings.thin * settings.samples
+    steps = rng.normal(scale=settings.step, size=(n_steps, dim))
+    log_u = np.log(rng.random(n_steps))
+    x = np.zeros(dim)
+    lx = float(log_likelihood(x, psi)[0]) if psi.size else 0.0
+    kept = np.empty((settings.samples, dim))
+    g = None if cone is None else np.atleast_2d(cone)
+    k = 0
+    for t in range(n_steps):
+        y = x + steps[t]
+        if y @ y <= 1.0 and (g is None or np.all(g @ y >= 0.0)):
+            ly = float(_log_sigmoid(psi @ y).sum()) if psi.size else 0.0
+            if log_u[t] < ly - lx:
+                x, lx = y, ly
+        if t >= settings.burn and (t - settings.burn + 1) % settings.thin == 0:
+            kept[k] = x
+            k += 1
+    return kept
+
+
+def _log_sigmoid(z: np.ndarray) -> np.ndarray:
+    """``log σ(z)`` without overflow, from the fast exp/log1p kernels (not logaddexp)."""
+    return np.minimum(z, 0.0) - np.log1p(np.exp(-np.abs(z)))
+
+
+def information_gain(psi_pool: np.ndarray, samples: np.ndarray, chunk: int = 20_000,
+                     dtype=np.float64) -> np.ndarray:
+    """
+    Expected information gain (bits) of each pool pair under the M posterior samples.
+
+    ``IG(q) = (1/M) Σ_m Σ_o p_o^{qm} log2(p_o^{qm} / p̄_o^q)`` with ``p_A = σ(w_m·ψ_q)`` and
+    ``p̄_o^q = (1/M) Σ_m p_o^{qm}``. It is evaluated as the equal ``H(p̄) − (1/M) Σ_m H(p_m)``,
+    where ``−H(p_m) = log p_A − (1 − p_A) z`` needs one exp and one log1p per entry and no
+    ``0·log 0`` can arise; ``chunk`` rows are scored at a time.
+    """
+    w = np.asarray(samples, dtype=dtype)
+    out = np.empty(psi_pool.shape[0])
+    for lo in range(0, psi_pool.shape[0], chunk):
+        z = np.asarray(psi_pool[lo:lo + chunk], dtype=dtype) @ w.T      # (c, M)
+        lp1 = _log_sigmoid(z)
+        p1 = np.exp(lp1)
+        neg_h = (lp1 - z + p1 * z).mean(axis=1)                       # −mean_m H(p_m)
+        m1 = p1.mean(axis=1).astype(float)
+        m2 = 1.0 - m1
+        with np.errstate(divide='ignore', invalid='ignore'):
+            h_mean = -(np.where(m1 > 0, m1 * np.log(m1), 0.0)
+                       + np.where(m2 > 0, m2 * np.log(m2), 0.0))
+        out[lo:lo + chunk] = (h_mean + neg_h) / LN2
+    return out
+
+
+def best_information_gain(psi_pool: np.ndarray, samples: np.ndarray, refine: int = 256
+                          ) -> tuple[int, float]:
+    """
+    Return the pool index with the highest information gain, and that gain (bits).
+
+    The whole pool is scored in float32 (4× faster than float64, where exp and log1p are
+    SIMD-vectorised); the ``refine`` best are re-scored in float64 and the best of those is
+    returned, ties to the lowest index. The float32 error (about 1e-6 bits) is far below the
+    gap between the refined candidates and the rest.
+    """
+    rough = information_gain(psi_pool, samples, dtype=np.float32)
+    k = min(refine, rough.size)
+    top = np.sort(np.argpartition(-rough, k - 1)[:k])
+    exact = information_gain(psi_pool[top], samples, dtype=np.float64)
+    best = int(np.argmax(exact))
+    return int(top[best]), float(exact[best])
+
+
+def volume_removal(psi_pool: np.ndarray, samples: np.ndarray, chunk: int = 20_000
+                   ) -> np.ndarray:
+    """Expected volume removed, ``1 − Σ_o P̂(o)²`` with ``P̂(o)`` the sample-mean answer odds.
+
+    Maximising it equals the published rule of minimising ``Σ_o (Σ_m p_o)²``. Its known flaw:
+    a pair of identical paths (``P̂ = ½``) maximises it.
+    """
+    out = np.empty(psi_pool.shape[0])
+    for lo in range(0, psi_pool.shape[0], chunk):
+        p1 = np.exp(_log_sigmoid(psi_pool[lo:lo + chunk] @ np.asarray(samples).T)).mean(axis=1)
+        out[lo:lo + chunk] = 1.0 - p1 ** 2 - (1.0 - p1) ** 2
+    return out
+
+
+@dataclass
+class SampleLearner:
+    """A learner over a fixed pool of pairs with MH posterior samples (Entropy or volume).
+
+    ``pool_a`` and ``pool_b`` hold the feature rows of the two paths of each candidate pair.
+    The state follows from the pool, the seed and the answer history.
+    """
+
+    pool_a: np.ndarray
+    pool_b: np.ndarray
+    sense: Sense
+    method: str = 'entropy'
+    cone: Optional[np.ndarray] = None
+    seed: Optional[int] = None
+    settings: MHSettings = MHSettings()
+    history: list[Answer] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.method not in ('entropy', 'volume'):
+            raise ValueError(f"method must be 'entropy' or 'volume', got {self.method!r}")
+        self.pool_a = np.asarray(self.pool_a, dtype=float)
+        self.pool_b = np.asarray(self.pool_b, dtype=float)
+        if self.pool_a.shape != self.pool_b.shape or self.pool_a.ndim != 2:
+            raise ValueError('pool_a and pool_b must be (n, d) arrays of the same shape')
+        self.dim = self.pool_a.shape[1]
+        self._psi = int(self.sense) * (self.pool_a - self.pool_b)
+        self._rng = np.random.default_rng(self.seed)
+        self._rows = np.empty((0, self.dim))
+        answers, self.history = list(self.history), []
+        self._samples = self._sample()
+        self._pending: Optional[Query] = None
+        for a in answers:
+            self._apply(a)
+
+    @property
+    def iteration(self) -> int:
+        return len(self.history)
+
+    @property
+    def samples(self) -> np.ndarray:
+        return self._samples.copy()
+
+    def _sample(self) -> np.ndarray:
+        return mh_samples(self._rows, self.dim, self._rng, self.cone, self.settings)
+
+    def estimate(self) -> np.ndarray:
+        """Return the mean of the posterior samples (scale is irrelevant to the optimal path)."""
+        m = self._samples.mean(axis=0)
+        n = np.linalg.norm(m)
+        return m / n if n > 0 else m
+
+    def select(self) -> Query:
+        """Return the pool pair with the highest objective (lowest index on ties)."""
+        if self._pending is None:
+            if self.method == 'entropy':
+                k, value = best_information_gain(self._psi, self._samples)
+            else:
+                score = volume_removal(self._psi, self._samples)
+                k, value = int(np.argmax(score)), float(np.max(score))
+            self._pending = Query(id=self.iteration + 1, i=k, j=k, value=value)
+        return self._pending
+
+    def query_features(self, q: Query) -> tuple[np.ndarray, np.ndarray]:
+        return self.pool_a[q.i], self.pool_b[q.i]
+
+    def answer(self, query_id: int, choice: int) -> Answer:
+        """Record the answer to the pending query (0: A, 1: B) and resample the posterior."""
+        q = self._pending
+        if q is None or query_id != q.id:
+            raise ValueError(f'query {query_id} is not the open query '
+                             f"({'none' if q is None else q.id})")
+        if choice not in (0, 1):
+            raise ValueError(f'choice must be 0 (A) or 1 (B), got {choice!r}')
+        a = Answer(query_id=q.id, i=q.i, j=q.j, choice=int(choice))
+        self._apply(a)
+        return a
+
+    def _apply(self, a: Answer) -> None:
+        psi = self._psi[a.i]
+        self._rows = np.vstack([self._rows, psi if a.choice == 0 else -psi])
+        self.history.append(a)
+        self._samples = self._sample()
+        self._pending = None

@@ -1,0 +1,115 @@
+"""Information gain, the MH sampler and volume removal against their definitions."""
+
+import numpy as np
+from pref_learning_ros.entropy import (
+    best_information_gain, information_gain, log_likelihood, mh_samples, MHSettings,
+    SampleLearner, volume_removal)
+from pref_learning_ros.model import Sense
+import pytest
+from scipy import stats
+
+
+def direct_information_gain(psi, samples):
+    """Transcribe spec §5.2 literally: p_o, their sample means, Σ_o p_o log2(p_o / mean)."""
+    out = []
+    for q in psi:
+        p1 = np.array([1 / (1 + np.exp(-(w @ q))) for w in samples])
+        p2 = 1 - p1
+        total = 0.0
+        for m in range(len(samples)):
+            for p, mean in ((p1[m], p1.mean()), (p2[m], p2.mean())):
+                if p > 0:
+                    total += p * np.log2(p / mean)
+        out.append(total / len(samples))
+    return np.array(out)
+
+
+def test_information_gain_matches_its_formula():
+    rng = np.random.default_rng(0)
+    psi = rng.normal(size=(60, 3)) * rng.uniform(0.1, 8.0, size=(60, 1))
+    samples = rng.normal(size=(25, 3)) * 0.5
+    expect = direct_information_gain(psi, samples)
+    np.testing.assert_allclose(information_gain(psi, samples, chunk=7), expect, atol=1e-12)
+    np.testing.assert_allclose(information_gain(psi, samples, dtype=np.float32), expect,
+                               atol=1e-5)
+    k, value = best_information_gain(psi, samples, refine=5)
+    assert k == int(np.argmax(expect)) and value == pytest.approx(expect.max(), abs=1e-12)
+    # an identical pair (ψ = 0) tells nothing
+    assert information_gain(np.zeros((1, 3)), samples)[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_information_gain_is_finite_for_huge_features():
+    samples = np.random.default_rng(1).normal(size=(10, 2))
+    psi = np.array([[1e4, -2e4], [0.0, 1e5]])
+    ig = information_gain(psi, samples)
+    assert np.all(np.isfinite(ig)) and np.all(ig >= -1e-9) and np.all(ig <= 1 + 1e-9)
+
+
+def grid_posterior_cdf(psi_rows, grid):
+    dens = np.exp(log_likelihood(grid[:, None], psi_rows))
+    cdf = np.cumsum(dens)
+    return cdf / cdf[-1]
+
+
+def test_mh_matches_a_known_posterior_in_1d():
+    psi = np.array([[2.0], [1.5], [-0.5]])
+    settings = MHSettings(step=0.5, burn=500, thin=5, samples=6000)
+    s = mh_samples(psi, 1, np.random.default_rng(2), settings=settings)[:, 0]
+    grid = np.linspace(-1, 1, 4001)
+    cdf = grid_posterior_cdf(psi, grid)
+    dens = np.diff(np.r_[0.0, cdf])
+    assert abs(s.mean() - (grid * dens).sum()) < 0.03
+    ks = stats.kstest(s, lambda x: np.interp(x, grid, cdf))
+    assert ks.statistic < 0.05
+
+
+def test_mh_matches_a_known_posterior_in_2d_disk():
+    psi = np.array([[3.0, 0.0], [0.0, -1.0]])
+    settings = MHSettings(step=0.4, burn=500, thin=5, samples=6000)
+    s = mh_samples(psi, 2, np.random.default_rng(3), settings=settings)
+    assert np.all((s ** 2).sum(axis=1) <= 1.0)
+    g = np.linspace(-1, 1, 401)
+    x, y = np.meshgrid(g, g)
+    pts = np.column_stack([x.ravel(), y.ravel()])
+    inside = (pts ** 2).sum(axis=1) <= 1
+    dens = np.where(inside, np.exp(log_likelihood(pts, psi)), 0.0)
+    mean = dens @ pts / dens.sum()
+    np.testing.assert_allclose(s.mean(axis=0), mean, atol=0.04)
+
+
+def test_mh_follows_the_published_schedule_and_cone():
+    # with no answers the chain is a random walk in the ball; 100 samples kept of 6000 steps
+    s = mh_samples(np.empty((0, 3)), 3, np.random.default_rng(4))
+    assert s.shape == (100, 3) and np.all((s ** 2).sum(axis=1) <= 1)
+    cone = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.9]])
+    s = mh_samples(np.empty((0, 3)), 3, np.random.default_rng(5), cone=cone)
+    assert np.all(s @ cone.T >= 0)
+
+
+def test_volume_removal_prefers_what_its_formula_prefers():
+    samples = np.random.default_rng(6).normal(size=(50, 2))
+    psi = np.array([[5.0, 0.0], [0.3, 0.1], [0.0, 0.0], [-2.0, 4.0]])
+    p1 = (1 / (1 + np.exp(-(psi @ samples.T)))).mean(axis=1)
+    expect = 1 - p1 ** 2 - (1 - p1) ** 2
+    np.testing.assert_allclose(volume_removal(psi, samples), expect)
+    # the known flaw: the identical pair (ψ = 0, P = ½) is the maximiser
+    assert int(np.argmax(volume_removal(psi, samples))) == 2
+
+
+def test_sample_learner_answers_and_replays():
+    rng = np.random.default_rng(7)
+    a, b = rng.normal(size=(200, 3)), rng.normal(size=(200, 3))
+    learner = SampleLearner(a, b, Sense.REWARD, seed=3)
+    q = learner.select()
+    with pytest.raises(ValueError):
+        learner.answer(q.id + 1, 0)
+    with pytest.raises(ValueError):
+        learner.answer(q.id, 3)
+    assert learner.iteration == 0
+    learner.answer(q.id, 1)
+    fa, fb = learner.query_features(learner.select())
+    assert fa.shape == (3,) and not np.allclose(fa, fb)
+    again = SampleLearner(a, b, Sense.REWARD, seed=3, history=learner.history)
+    np.testing.assert_array_equal(again.samples, learner.samples)
+    with pytest.raises(ValueError):
+        SampleLearner(a, b[:, :2], Sense.REWARD)
