@@ -38,7 +38,8 @@ def log_likelihood(w: np.ndarray, psi_rows: np.ndarray) -> np.ndarray:
 def mh_samples(psi_rows: np.ndarray, dim: int, rng: np.random.Generator,
                cone: Optional[np.ndarray] = None, settings: MHSettings = MHSettings()
                ) -> np.ndarray:
-    """Draw M posterior samples by random-walk Metropolis–Hastings from ``x0 = 0``.
+    """
+    Draw M posterior samples by random-walk Metropolis–Hastings from ``x0 = 0``.
 
     The target is the logistic likelihood of the answers (rows ``ψ = s·(φ_pref − φ_other)``)
     times a uniform prior on the unit ball (and on ``{w : G w ≥ 0}`` if ``cone`` is given).
@@ -74,7 +75,7 @@ def _log_sigmoid(z: np.ndarray) -> np.ndarray:
 def information_gain(psi_pool: np.ndarray, samples: np.ndarray, chunk: int = 20_000,
                      dtype=np.float64) -> np.ndarray:
     """
-    Expected information gain (bits) of each pool pair under the M posterior samples.
+    Score each pool pair by its expected information gain (bits) under the M posterior samples.
 
     ``IG(q) = (1/M) Σ_m Σ_o p_o^{qm} log2(p_o^{qm} / p̄_o^q)`` with ``p_A = σ(w_m·ψ_q)`` and
     ``p̄_o^q = (1/M) Σ_m p_o^{qm}``. It is evaluated as the equal ``H(p̄) − (1/M) Σ_m H(p_m)``,
@@ -117,10 +118,12 @@ def best_information_gain(psi_pool: np.ndarray, samples: np.ndarray, refine: int
 
 def volume_removal(psi_pool: np.ndarray, samples: np.ndarray, chunk: int = 20_000
                    ) -> np.ndarray:
-    """Expected volume removed, ``1 − Σ_o P̂(o)²`` with ``P̂(o)`` the sample-mean answer odds.
+    """
+    Score each pool pair by its expected volume removed, ``1 − Σ_o P̂(o)²``.
 
-    Maximising it equals the published rule of minimising ``Σ_o (Σ_m p_o)²``. Its known flaw:
-    a pair of identical paths (``P̂ = ½``) maximises it.
+    ``P̂(o)`` is the sample-mean answer probability. Maximising it equals the published rule of
+    minimising ``Σ_o (Σ_m p_o)²``. Its known flaw: a pair of identical paths (``P̂ = ½``)
+    maximises it.
     """
     out = np.empty(psi_pool.shape[0])
     for lo in range(0, psi_pool.shape[0], chunk):
@@ -131,7 +134,8 @@ def volume_removal(psi_pool: np.ndarray, samples: np.ndarray, chunk: int = 20_00
 
 @dataclass
 class SampleLearner:
-    """A learner over a fixed pool of pairs with MH posterior samples (Entropy or volume).
+    """
+    A learner over a fixed pool of pairs with MH posterior samples (Entropy or volume).
 
     ``pool_a`` and ``pool_b`` hold the feature rows of the two paths of each candidate pair.
     The state follows from the pool, the seed and the answer history.
