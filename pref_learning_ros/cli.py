@@ -17,7 +17,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .learning import METHODS
+from .experiment import ALL_METHODS
 from .model import check_weights
 from .scenario import bundled_scenarios, load_scenario, ScenarioError
 
@@ -145,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser('simulate', help="run the paper's simulated-user protocol")
     sp.add_argument('--scenario', default='mobile-s', help='bundled name or scenario file')
-    sp.add_argument('--method', choices=METHODS, default='regret')
+    sp.add_argument('--method', choices=ALL_METHODS, default='regret')
     sp.add_argument('--runs', type=int, default=200)
     sp.add_argument('--iterations', type=int, default=10)
     sp.add_argument('--seed', type=int, default=0)

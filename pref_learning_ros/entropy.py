@@ -162,7 +162,12 @@ class SampleLearner:
         self._rng = np.random.default_rng(self.seed)
         self._rows = np.empty((0, self.dim))
         answers, self.history = list(self.history), []
+        self.stuck_updates = 0
         self._samples = self._sample()
+        self._last_estimate = self._samples.mean(axis=0)
+        if not np.any(self._last_estimate):
+            raise RuntimeError('the MH chain could not leave 0 under the prior alone')
+        self._last_estimate = self._last_estimate / np.linalg.norm(self._last_estimate)
         self._pending: Optional[Query] = None
         for a in answers:
             self._apply(a)
@@ -179,10 +184,16 @@ class SampleLearner:
         return mh_samples(self._rows, self.dim, self._rng, self.cone, self.settings)
 
     def estimate(self) -> np.ndarray:
-        """Return the mean of the posterior samples (scale is irrelevant to the optimal path)."""
+        """
+        Return the normalised mean of the posterior samples.
+
+        If the chain never left its start at 0 (every proposal rejected: a sharp likelihood
+        seen from the origin), the mean is 0 and says nothing; the last informative estimate is
+        kept instead and ``stuck_updates`` counts the event.
+        """
         m = self._samples.mean(axis=0)
         n = np.linalg.norm(m)
-        return m / n if n > 0 else m
+        return m / n if n > 0 else self._last_estimate
 
     def select(self) -> Query:
         """Return the pool pair with the highest objective (lowest index on ties)."""
@@ -215,4 +226,9 @@ class SampleLearner:
         self._rows = np.vstack([self._rows, psi if a.choice == 0 else -psi])
         self.history.append(a)
         self._samples = self._sample()
+        m = self._samples.mean(axis=0)
+        if np.any(m):
+            self._last_estimate = m / np.linalg.norm(m)
+        else:
+            self.stuck_updates += 1
         self._pending = None

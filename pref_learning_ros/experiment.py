@@ -14,6 +14,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from .bank import Bank
+from .entropy import SampleLearner
 from .learning import Learner
 from .metrics import easiness, normalised_path_error, path_error, weight_error
 from .model import utility
@@ -21,6 +22,9 @@ from .scenario import Scenario
 from .users import make_choice_model, SimulatedUser
 
 METRICS = ('path_error', 'weight_error', 'easiness', 'normalised_path_error', 'open_regret')
+BANK_METHODS = ('regret', 'deterministic', 'random')       # learn over Ω with the p-model
+SAMPLE_METHODS = ('entropy', 'volume')                     # learn from MH samples over a pool
+ALL_METHODS = BANK_METHODS + SAMPLE_METHODS
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,31 @@ def build_bank(scenario: Scenario, pair: int, weights: np.ndarray) -> Bank:
     return Bank.build(weights, scenario.planner(pair).optimal_paths(weights), scenario.sense)
 
 
+def query_pool(scenario: Scenario, pair: int, bank: Bank) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the candidate pairs of the sample-based methods as two feature arrays (A, B).
+
+    A scenario may supply its own pool (Driver: random trajectory pairs, spec §5.2); otherwise
+    the pool is every pair of distinct bank paths, as the paper did for Mobile.
+    """
+    if hasattr(scenario, 'pair_pool'):
+        return scenario.pair_pool(pair)
+    i, j = np.triu_indices(bank.n_paths, k=1)
+    feats = bank.features
+    return feats[i], feats[j]
+
+
+def make_learner(scenario: Scenario, cfg: SimulationConfig, pair: int, bank: Bank, p: float,
+                 seed: int):
+    """Build the learner of ``cfg.method``: a bank ``Learner`` or an MH ``SampleLearner``."""
+    if cfg.method in SAMPLE_METHODS:
+        pool_a, pool_b = query_pool(scenario, pair, bank)
+        space = scenario.weight_space
+        return SampleLearner(pool_a, pool_b, scenario.sense, method=cfg.method,
+                             cone=space.cone if space.kind == 'cone' else None, seed=seed)
+    return Learner(bank, p=p, form=cfg.form, method=cfg.method, seed=seed)
+
+
 def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, Any]:
     """One run of Algorithm 1; returns its record (true weights, pairs, answers, errors)."""
     st = run_streams(cfg.seed, run)
@@ -75,7 +104,8 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
     u_bank = utility(bank.features, w_u, sense)
     u_star = max(planner.optimal_path(w_u).utility(w_u, sense), float(u_bank.max()))
     u_min = float(u_bank.min())
-    learner = Learner(bank, p=p, form=cfg.form, method=cfg.method, seed=st.selector_seed)
+    learner = make_learner(scenario, cfg, pair, bank, p, st.selector_seed)
+    metrics = METRICS if cfg.method in BANK_METHODS else METRICS[:-1]
     user = SimulatedUser(w_u, sense, make_choice_model(cfg.user_model, cfg.temperature, p),
                          st.answers)
 
@@ -84,11 +114,10 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
                            # the paper's raw optimum (c* or R*) is s·u*; ratios need it > 0
                            'optimum_nonpositive': bool(int(sense) * u_star <= 0),
                            'queries': [], 'answers': [], 'fallbacks': 0,
-                           **{m: [] for m in METRICS}}
+                           **{m: [] for m in metrics}}
     for _ in range(cfg.iterations):
         q = learner.select()
-        fa = bank.paths[bank.path_of[q.i]].features
-        fb = bank.paths[bank.path_of[q.j]].features
+        fa, fb = learner.query_features(q)
         choice = user.choose(fa, fb)
         learner.answer(q.id, choice)
         w_hat = learner.estimate()
@@ -101,14 +130,16 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
         rec['path_error'].append(path_error(u_k, u_star))
         rec['normalised_path_error'].append(normalised_path_error(u_k, u_star, u_min))
         rec['weight_error'].append(weight_error(w_hat, w_u))
-        rec['open_regret'].append(learner.open_regret)
+        if 'open_regret' in rec:
+            rec['open_regret'].append(learner.open_regret)
+    rec['stuck_updates'] = int(getattr(learner, 'stuck_updates', 0))
     return rec
 
 
 def summarise(records: list[dict[str, Any]], iterations: int) -> dict[str, Any]:
     """Per-iteration mean, median and quartiles of every metric over the runs."""
     out: dict[str, Any] = {'iterations': list(range(1, iterations + 1))}
-    for m in METRICS:
+    for m in (m for m in METRICS if m in records[0]):
         a = np.array([r[m] for r in records], dtype=float)          # (runs, K)
         q25, med, q75 = np.percentile(a, [25, 50, 75], axis=0)
         out[m] = {'mean': a.mean(axis=0).tolist(), 'median': med.tolist(),
@@ -117,6 +148,7 @@ def summarise(records: list[dict[str, Any]], iterations: int) -> dict[str, Any]:
     out['easiness_mean'] = float(eas.mean())
     out['share_optimum_nonpositive'] = float(np.mean([r['optimum_nonpositive'] for r in records]))
     out['fallback_queries'] = int(sum(r['fallbacks'] for r in records))
+    out['stuck_mh_updates'] = int(sum(r.get('stuck_updates', 0) for r in records))
     return out
 
 

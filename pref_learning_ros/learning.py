@@ -251,6 +251,11 @@ class Learner:
                                   fallback=s.fallback)
         return self._pending
 
+    def query_features(self, q: Query) -> tuple[np.ndarray, np.ndarray]:
+        """Return the feature rows of the query's path A and path B."""
+        po = self.bank.path_of
+        return self._feats[po[q.i]], self._feats[po[q.j]]
+
     @property
     def open_regret(self) -> float:
         """
