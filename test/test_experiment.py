@@ -1,0 +1,28 @@
+"""The simulation protocol: shared users across methods, per-run streams, every method runs."""
+
+from pref_learning_ros.experiment import run_once, run_streams, SimulationConfig, true_weights
+from pref_learning_ros.scenario import load_scenario
+import pytest
+
+
+@pytest.fixture(scope='module')
+def scen():
+    return load_scenario('mobile-s')
+
+
+@pytest.mark.parametrize('method', ['regret', 'deterministic', 'random', 'entropy', 'volume'])
+def test_every_method_runs_with_the_same_user(scen, method):
+    rec = run_once(scen, SimulationConfig(method=method, iterations=2, seed=5), run=4)
+    assert rec['true_weights'] == true_weights(scen, 5, 4).tolist()
+    assert rec['start_goal'] == 4 % 3
+    assert len(rec['path_error']) == 2 and all(e >= 0 for e in rec['path_error'])
+    assert all(0.5 <= e <= 1 for e in rec['easiness'])
+    again = run_once(scen, SimulationConfig(method=method, iterations=2, seed=5), run=4)
+    assert again == rec
+
+
+def test_run_streams_are_independent_per_run_and_seed():
+    a, b, c = run_streams(0, 1), run_streams(0, 2), run_streams(1, 1)
+    x = a.user.random()
+    assert x != b.user.random() and x != c.user.random()
+    assert run_streams(0, 1).user.random() == x
