@@ -92,6 +92,26 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .reproduce import reproduce
+    jobs = args.jobs if args.jobs > 0 else (os.cpu_count() or 1)
+
+    def bar(total: int, desc: str):
+        return _progress(total, desc, not args.quiet)
+
+    res = reproduce(Path(args.out), quick=args.quick, jobs=jobs, envs=args.env, bar=bar)
+    for env, r in res['environments'].items():
+        s = r['summary']
+        print(f"{env}: final mean path error regret {s['regret']['path_error']['mean'][-1]:.4f}"
+              f", entropy {s['entropy']['path_error']['mean'][-1]:.4f}; median 0 from "
+              f"iteration {r['regret_median_zero_by']} (regret), "
+              f"{r['entropy_median_zero_by']} (entropy)")
+    print(f'wrote {Path(args.out) / "report.md"}')
+    return 0
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     for name in bundled_scenarios():
         print(name)
@@ -174,6 +194,14 @@ def build_parser() -> argparse.ArgumentParser:
     mp.add_argument('--metric', default='path_error',
                     choices=('path_error', 'weight_error', 'easiness', 'normalised_path_error'))
     mp.set_defaults(func=cmd_compare)
+
+    rp = sub.add_parser('reproduce', help="run the paper's experiments and write a report")
+    rp.add_argument('--out', default='reports/reproduction', help='output folder')
+    rp.add_argument('--quick', action='store_true', help='a small version (CI)')
+    rp.add_argument('--jobs', type=int, default=0, help='worker processes (0: all cores)')
+    rp.add_argument('--env', action='append', help='environment (repeatable; default all)')
+    rp.add_argument('--quiet', action='store_true', help='no progress bars')
+    rp.set_defaults(func=cmd_reproduce)
 
     sub.add_parser('scenarios', help='list bundled scenarios').set_defaults(func=cmd_scenarios)
 

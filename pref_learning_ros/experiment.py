@@ -9,7 +9,7 @@ reproduces a run (the ROS nodes included) uses ``run_streams`` to get the same n
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
@@ -164,25 +164,34 @@ def _worker(args: tuple[str, SimulationConfig, int]) -> dict[str, Any]:
 _WORKER_CACHE: dict[str, Scenario] = {}
 
 
+def run_records(scenario: Scenario, cfg: SimulationConfig, run_ids: Sequence[int],
+                jobs: int = 1, progress: Optional[Callable[[int], None]] = None
+                ) -> list[dict[str, Any]]:
+    """Run the given runs (in ``jobs`` processes when > 1); records come back in order."""
+    run_ids = list(run_ids)
+    if jobs > 1 and len(run_ids) > 1 and scenario.source != '<dict>':
+        import multiprocessing as mp
+        records = []
+        with mp.get_context('spawn').Pool(jobs) as pool:
+            for rec in pool.imap(_worker, [(scenario.source, cfg, r) for r in run_ids],
+                                 chunksize=max(1, min(4, len(run_ids) // (4 * jobs)))):
+                records.append(rec)
+                if progress:
+                    progress(1)
+        return records
+    records = []
+    for r in run_ids:
+        records.append(run_once(scenario, cfg, r))
+        if progress:
+            progress(1)
+    return records
+
+
 def simulate(scenario: Scenario, cfg: SimulationConfig, jobs: int = 1,
              progress: Optional[Callable[[int], None]] = None) -> dict[str, Any]:
     """Run ``cfg.runs`` runs (in ``jobs`` processes) and return the JSON-ready result."""
     if cfg.runs < 1 or cfg.iterations < 1:
         raise ValueError('runs and iterations must be >= 1')
-    if jobs > 1 and cfg.runs > 1 and scenario.source != '<dict>':
-        import multiprocessing as mp
-        with mp.get_context('spawn').Pool(jobs) as pool:
-            records = []
-            for rec in pool.imap(_worker, [(scenario.source, cfg, r) for r in range(cfg.runs)],
-                                 chunksize=4):
-                records.append(rec)
-                if progress:
-                    progress(1)
-    else:
-        records = []
-        for r in range(cfg.runs):
-            records.append(run_once(scenario, cfg, r))
-            if progress:
-                progress(1)
+    records = run_records(scenario, cfg, range(cfg.runs), jobs, progress)
     return {'scenario': scenario.name, 'config': asdict(cfg),
             'summary': summarise(records, cfg.iterations), 'runs': records}

@@ -1,0 +1,378 @@
+"""
+``pref-learning reproduce``: the paper's experiments, figures and a report beside its numbers.
+
+Each (environment, method) learning experiment runs in chunks of runs whose records are cached
+as JSON under ``<out>/cache`` (keyed by every setting), so an interrupted reproduction resumes
+where it stopped. Figures are PNG (matplotlib, imported only here), numbers go to
+``results.json`` and the comparison with the paper to ``report.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+import hashlib
+import json
+import os
+from pathlib import Path as FsPath
+import time
+from typing import Any, Callable, Optional
+
+import numpy as np
+from scipy import stats
+
+from .experiment import run_records, SimulationConfig, summarise
+from .metrics import path_error, weight_error
+from .model import utility
+from .scenario import load_scenario, Scenario, ScenarioError
+
+CACHE_VERSION = 1
+METHODS = ('regret', 'entropy')
+
+
+@dataclass(frozen=True)
+class ReproConfig:
+    runs: int = 200
+    iterations: int = 10
+    seed: int = 0
+    chunk: int = 20
+    gen_users: int = 40
+    gen_estimates: int = 200
+
+
+FULL = ReproConfig()
+QUICK = ReproConfig(runs=6, iterations=3, chunk=3, gen_users=3, gen_estimates=12)
+
+# The paper's numbers (spec §10) for the environments we run, as printed.
+PAPER = {
+    'mobile-s': {
+        'regret_median_zero_by': 'after 5 iterations ("nearly all trials converged")',
+        'regret_final_mean': '≈ 0.05',
+        'entropy_median_zero_by': '8',
+        'entropy_final_mean': '≈ 0.15',
+        'easiness_regret': '0.99', 'easiness_entropy': '0.99',
+        'weight_error': 'no difference, both poor',
+        'generalisation': 'no correlation for either metric',
+    },
+}
+
+
+def _key(*parts: Any) -> str:
+    text = json.dumps([CACHE_VERSION, *parts], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def learning_records(scen: Scenario, cfg: SimulationConfig, rc: ReproConfig, cache: FsPath,
+                     jobs: int, progress: Optional[Callable[[int], None]] = None
+                     ) -> list[dict[str, Any]]:
+    """All runs of one experiment, computed chunk by chunk and cached on disk."""
+    cache.mkdir(parents=True, exist_ok=True)
+    records: list[dict[str, Any]] = []
+    for lo in range(0, cfg.runs, rc.chunk):
+        ids = list(range(lo, min(lo + rc.chunk, cfg.runs)))
+        f = cache / f'{scen.name}-{cfg.method}-{_key(asdict(cfg), scen.source, ids)}.json'
+        if f.is_file():
+            try:
+                chunk = json.loads(f.read_text())
+                if [r['run'] for r in chunk] == ids:
+                    records.extend(chunk)
+                    if progress:
+                        progress(len(ids))
+                    continue
+            except (ValueError, KeyError, TypeError):
+                pass                                   # a torn or foreign file: recompute
+        chunk = run_records(scen, cfg, ids, jobs, progress)
+        tmp = f.with_suffix('.tmp')
+        tmp.write_text(json.dumps(chunk))
+        os.replace(tmp, f)
+        records.extend(chunk)
+    return records
+
+
+def significance(a: np.ndarray, b: np.ndarray) -> list[float]:
+    """Two-sided Mann–Whitney U p-value per iteration between two (runs, K) arrays."""
+    out = []
+    for k in range(a.shape[1]):
+        if np.all(a[:, k] == a[0, k]) and np.all(b[:, k] == a[0, k]):
+            out.append(1.0)                            # identical constant samples
+        else:
+            out.append(float(stats.mannwhitneyu(a[:, k], b[:, k],
+                                                alternative='two-sided').pvalue))
+    return out
+
+
+def _cone_estimates(scen: Scenario, w_u: np.ndarray, rng: np.random.Generator, n: int
+                    ) -> np.ndarray:
+    """
+    ``n`` noisy estimates ``normalise(w_u + σ z)``, σ log-uniform in [1e-2, 1e1] (spec §8).
+
+    Estimates outside the scenario's weight space are redrawn (the planner needs admissible
+    weights), so the estimates follow the spec's noise conditioned on admissibility.
+    """
+    out = np.empty((n, w_u.size))
+    todo = np.arange(n)
+    sigma = 10.0 ** rng.uniform(-2.0, 1.0, size=n)
+    for _ in range(10_000):
+        w = w_u + sigma[todo, None] * rng.standard_normal((todo.size, w_u.size))
+        w /= np.linalg.norm(w, axis=1, keepdims=True)
+        ok = scen.weight_space.contains(w)
+        out[todo[ok]] = w[ok]
+        todo = todo[~ok]
+        if todo.size == 0:
+            return out
+    raise RuntimeError('could not draw admissible estimates')
+
+
+def generalisation_pairs(scen: Scenario, rc: ReproConfig) -> dict[str, Any]:
+    """Train on one start–goal pair, test the same estimate on the others (spec §8, Mobile)."""
+    rng = np.random.default_rng([rc.seed, 8])
+    n_pairs = len(scen.start_goal_pairs)
+    tw, tp, test = [], [], []
+    for user in range(rc.gen_users):
+        w_u = scen.weight_space.sample(rng, 1)[0]
+        est = _cone_estimates(scen, w_u, rng, rc.gen_estimates)
+        errs = []
+        for k in range(n_pairs):
+            planner = scen.planner(k)
+            u_star = planner.optimal_path(w_u).utility(w_u, scen.sense)
+            u_est = utility(np.array([p.features for p in planner.optimal_paths(est)]), w_u,
+                            scen.sense)
+            errs.append([path_error(x, u_star) for x in u_est])
+        errs = np.array(errs)                                        # (pairs, E)
+        train = user % n_pairs
+        tw.append([weight_error(e, w_u) for e in est])
+        tp.append(errs[train])
+        test.append(np.delete(errs, train, axis=0).T)                 # (E, pairs - 1)
+    return _correlations(np.array(tw), np.array(tp), np.array(test))
+
+
+def _pearson(x: np.ndarray, y: np.ndarray) -> float:
+    if np.ptp(x) == 0 or np.ptp(y) == 0:
+        return float('nan')
+    return float(stats.pearsonr(x, y)[0])
+
+
+def _correlations(train_w: np.ndarray, train_p: np.ndarray, test_p: np.ndarray
+                  ) -> dict[str, Any]:
+    """Pearson r between training and test errors: pooled points and per-estimate means."""
+    n_test = test_p.shape[-1]
+    pooled_tp = np.repeat(train_p.ravel(), n_test)
+    pooled_tw = np.repeat(train_w.ravel(), n_test)
+    test_flat = test_p.reshape(-1)
+    test_mean = test_p.mean(axis=-1).ravel()
+    return {
+        'path_r_pooled': _pearson(pooled_tp, test_flat),
+        'weight_r_pooled': _pearson(pooled_tw, test_flat),
+        'path_r_mean': _pearson(train_p.ravel(), test_mean),
+        'weight_r_mean': _pearson(train_w.ravel(), test_mean),
+        'train_weight_error': train_w.ravel().tolist(),
+        'train_path_error': train_p.ravel().tolist(),
+        'test_path_error_mean': test_mean.tolist(),
+    }
+
+
+# -- figures --------------------------------------------------------------------------------
+def _plt():
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _boxes(ax, data: dict[str, np.ndarray], title: str, ylabel: str) -> None:
+    colours = {'regret': '#1f77b4', 'entropy': '#ff7f0e'}
+    k = next(iter(data.values())).shape[1]
+    width = 0.8 / len(data)
+    for n, (method, a) in enumerate(data.items()):
+        pos = np.arange(1, k + 1) + (n - (len(data) - 1) / 2) * width
+        bp = ax.boxplot([a[:, i] for i in range(k)], positions=pos, widths=width * 0.9,
+                        showmeans=True, patch_artist=True, manage_ticks=False,
+                        meanprops={'marker': '^', 'markerfacecolor': 'green',
+                                   'markeredgecolor': 'green', 'markersize': 5},
+                        medianprops={'color': 'black'}, flierprops={'markersize': 2})
+        for box in bp['boxes']:
+            box.set_facecolor(colours.get(method, 'grey'))
+            box.set_alpha(0.6)
+        ax.plot([], [], 's', color=colours.get(method, 'grey'), label=method.capitalize())
+    ax.set_xticks(range(1, k + 1))
+    ax.set_xlabel('iteration')
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(loc='upper right')
+
+
+def plot_learning(env: str, runs: dict[str, list[dict]], out: FsPath) -> list[str]:
+    plt = _plt()
+    keys = ('path_error', 'weight_error', 'easiness')
+    arr = {m: {k: np.array([r[k] for r in recs]) for k in keys} for m, recs in runs.items()}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    _boxes(axes[0], {m: a['path_error'] for m, a in arr.items()}, f'{env}: path error',
+           'path error')
+    _boxes(axes[1], {m: a['weight_error'] for m, a in arr.items()}, f'{env}: weight error',
+           'weight error')
+    fig.tight_layout()
+    f3 = out / f'fig3_{env}.png'
+    fig.savefig(f3, dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    means = ', '.join(f'{m} mean {a["easiness"].mean():.3f}' for m, a in arr.items())
+    _boxes(ax, {m: a['easiness'] for m, a in arr.items()}, f'{env}: easiness ({means})',
+           'P(correct answer)')
+    fig.tight_layout()
+    f4 = out / f'fig4_{env}.png'
+    fig.savefig(f4, dpi=110)
+    plt.close(fig)
+    return [f3.name, f4.name]
+
+
+def plot_generalisation(env: str, gen: dict[str, Any], out: FsPath) -> str:
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    y = np.array(gen['test_path_error_mean'])
+    for ax, key, label, r in ((axes[0], 'train_path_error', 'training path error',
+                               gen['path_r_mean']),
+                              (axes[1], 'train_weight_error', 'training weight error',
+                               gen['weight_r_mean'])):
+        x = np.array(gen[key])
+        ax.scatter(x, y, s=3, alpha=0.3)
+        bins = np.quantile(x, np.linspace(0, 1, 11))
+        idx = np.clip(np.searchsorted(bins, x, side='right') - 1, 0, 9)
+        means = [(x[idx == b].mean(), y[idx == b].mean()) for b in range(10) if np.any(idx == b)]
+        ax.plot(*zip(*means), 'r-o', ms=4, label='binned mean')
+        ax.set_xlabel(label)
+        ax.set_ylabel('test path error (mean over test cases)')
+        ax.set_title(f'{env}: Pearson r = {r:.2f}')
+        ax.legend()
+    fig.tight_layout()
+    f = out / f'fig5_{env}.png'
+    fig.savefig(f, dpi=110)
+    plt.close(fig)
+    return f.name
+
+
+# -- the whole reproduction -----------------------------------------------------------------
+def _median_zero_by(median: list[float]) -> Optional[int]:
+    for k, m in enumerate(median):
+        if all(x == 0 for x in median[k:]):
+            return k + 1
+    return None
+
+
+def run_environment(env: str, rc: ReproConfig, out: FsPath, jobs: int,
+                    bar: Callable[[int, str], tuple[Callable, Callable]]) -> dict[str, Any]:
+    scen = load_scenario(env)
+    runs: dict[str, list[dict]] = {}
+    timing = {}
+    for method in METHODS:
+        cfg = SimulationConfig(method=method, runs=rc.runs, iterations=rc.iterations,
+                               seed=rc.seed)
+        update, close = bar(rc.runs, f'{env}/{method}')
+        t = time.perf_counter()
+        try:
+            runs[method] = learning_records(scen, cfg, rc, out / 'cache', jobs, update)
+        finally:
+            close()
+        timing[method] = time.perf_counter() - t
+    summary = {m: summarise(r, rc.iterations) for m, r in runs.items()}
+    pe = {m: np.array([x['path_error'] for x in r]) for m, r in runs.items()}
+    we = {m: np.array([x['weight_error'] for x in r]) for m, r in runs.items()}
+    res: dict[str, Any] = {
+        'summary': summary,
+        'p_path_error': significance(pe['regret'], pe['entropy']),
+        'p_weight_error': significance(we['regret'], we['entropy']),
+        'seconds': timing,
+        'figures': plot_learning(env, runs, out),
+    }
+    t = time.perf_counter()
+    res['generalisation'] = generalisation_pairs(scen, rc)
+    res['figures'].append(plot_generalisation(env, res['generalisation'], out))
+    res['seconds']['generalisation'] = time.perf_counter() - t
+    res['regret_median_zero_by'] = _median_zero_by(summary['regret']['path_error']['median'])
+    res['entropy_median_zero_by'] = _median_zero_by(summary['entropy']['path_error']['median'])
+    return res
+
+
+def _fmt(x: Optional[float], nd: int = 3) -> str:
+    return '–' if x is None or (isinstance(x, float) and np.isnan(x)) else f'{x:.{nd}f}'
+
+
+def write_report(results: dict[str, Any], rc: ReproConfig, out: FsPath) -> FsPath:
+    lines = ['# Reproduction report', '',
+             f'{rc.runs} runs × {rc.iterations} iterations per method, seed {rc.seed}; the same '
+             'users (true weights, start–goal pairs, Ω) for every method. Generated by '
+             '`pref-learning reproduce`.', '']
+    for env, res in results['environments'].items():
+        s = res['summary']
+        lines += [f'## {env}', '']
+        lines += ['| k | Regret mean | Regret median | Entropy mean | Entropy median | '
+                  'Mann–Whitney p |', '|---|---|---|---|---|---|']
+        for k in range(rc.iterations):
+            r, e = s['regret']['path_error'], s['entropy']['path_error']
+            lines.append(f'| {k + 1} | {_fmt(r["mean"][k])} | {_fmt(r["median"][k])} | '
+                         f'{_fmt(e["mean"][k])} | {_fmt(e["median"][k])} | '
+                         f'{res["p_path_error"][k]:.2g} |')
+        lines += ['', 'Path error per iteration (Mann–Whitney U, two-sided, Regret vs Entropy).',
+                  '']
+        paper = PAPER.get(env, {})
+        g = res['generalisation']
+        r_fin = s['regret']['path_error']['mean'][-1]
+        e_fin = s['entropy']['path_error']['mean'][-1]
+        lines += ['| quantity | paper | ours |', '|---|---|---|',
+                  f'| Regret: median path error reaches 0 | '
+                  f'{paper.get("regret_median_zero_by", "–")} | '
+                  f'iteration {res["regret_median_zero_by"] or "never"} |',
+                  f'| Entropy: median path error reaches 0 | '
+                  f'{paper.get("entropy_median_zero_by", "–")} | '
+                  f'iteration {res["entropy_median_zero_by"] or "never"} |',
+                  f'| final mean path error, Regret | {paper.get("regret_final_mean", "–")} | '
+                  f'{_fmt(r_fin)} |',
+                  f'| final mean path error, Entropy | {paper.get("entropy_final_mean", "–")} | '
+                  f'{_fmt(e_fin)} |',
+                  f'| mean easiness, Regret | {paper.get("easiness_regret", "–")} | '
+                  f'{_fmt(s["regret"]["easiness_mean"])} |',
+                  f'| mean easiness, Entropy | {paper.get("easiness_entropy", "–")} | '
+                  f'{_fmt(s["entropy"]["easiness_mean"])} |',
+                  f'| final mean weight error, Regret / Entropy | '
+                  f'{paper.get("weight_error", "–")} | '
+                  f'{_fmt(s["regret"]["weight_error"]["mean"][-1])} / '
+                  f'{_fmt(s["entropy"]["weight_error"]["mean"][-1])} |',
+                  f'| Pearson r train→test, path / weight (per-estimate mean) | '
+                  f'{paper.get("generalisation", "–")} | {_fmt(g["path_r_mean"], 2)} / '
+                  f'{_fmt(g["weight_r_mean"], 2)} |',
+                  f'| Pearson r pooled, path / weight | – | {_fmt(g["path_r_pooled"], 2)} / '
+                  f'{_fmt(g["weight_r_pooled"], 2)} |', '']
+        if env == 'mobile-s':
+            ok1 = res['regret_median_zero_by'] is not None and res['regret_median_zero_by'] <= 7
+            ok2 = r_fin < e_fin
+            lines += [f'Acceptance band (spec §10): Regret median 0 by k ≤ 7: '
+                      f'**{"yes" if ok1 else "no"}**; Regret final mean below Entropy\'s: '
+                      f'**{"yes" if ok2 else "no"}**.', '']
+        lines += [f'![{f}]({f})' for f in res['figures']] + ['']
+    seconds = {e: r['seconds'] for e, r in results['environments'].items()}
+    lines += ['Seconds per part: ' + json.dumps(seconds), '']
+    f = out / 'report.md'
+    f.write_text('\n'.join(lines))
+    return f
+
+
+def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
+              envs: Optional[list[str]] = None,
+              bar: Optional[Callable[[int, str], tuple[Callable, Callable]]] = None
+              ) -> dict[str, Any]:
+    """Run every experiment we can on this machine and write figures, JSON and the report."""
+    rc = QUICK if quick else FULL
+    out.mkdir(parents=True, exist_ok=True)
+    bar = bar or (lambda total, desc: (None, lambda: None))
+    if envs is None:
+        envs = ['mobile-s']
+    for env in envs:
+        if env not in ('mobile-s',):
+            try:
+                load_scenario(env)
+            except ScenarioError as exc:
+                raise ScenarioError(f'cannot reproduce {env}: {exc}') from None
+    results = {'config': asdict(rc), 'quick': quick, 'environments': {}}
+    for env in envs:
+        results['environments'][env] = run_environment(env, rc, out, jobs, bar)
+    (out / 'results.json').write_text(json.dumps(results, indent=1, sort_keys=True))
+    write_report(results, rc, out)
+    return results
