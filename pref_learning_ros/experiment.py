@@ -113,7 +113,7 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
                            'distinct_paths': bank.n_paths,
                            # the paper's raw optimum (c* or R*) is s·u*; ratios need it > 0
                            'optimum_nonpositive': bool(int(sense) * u_star <= 0),
-                           'queries': [], 'answers': [], 'fallbacks': 0,
+                           'queries': [], 'answers': [], 'estimates': [], 'fallbacks': 0,
                            **{m: [] for m in metrics}}
     for _ in range(cfg.iterations):
         q = learner.select()
@@ -130,6 +130,7 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
         rec['path_error'].append(path_error(u_k, u_star))
         rec['normalised_path_error'].append(normalised_path_error(u_k, u_star, u_min))
         rec['weight_error'].append(weight_error(w_hat, w_u))
+        rec['estimates'].append(w_hat.tolist())
         if 'open_regret' in rec:
             rec['open_regret'].append(learner.open_regret)
     rec['stuck_updates'] = int(getattr(learner, 'stuck_updates', 0))

@@ -20,9 +20,13 @@ def path_error(u_path: float, u_star: float, eps: float = 1e-6) -> float:
     Equal to the paper's ``c(P^k)/c* − 1`` for costs with c* > 0 and ``1 − R(P^k)/R*`` for
     rewards with R* > 0; stays finite and ≥ 0 when the optimum is ≤ 0. If the learned path beats
     the stored optimum (a solver shortfall), the optimum is taken to be the learned path: 0.
+    A gap below ``1e-12`` relative is floating-point noise between equally good paths (a tie
+    summed in another order) and counts as 0.
     """
     u_star = max(float(u_star), float(u_path))
-    return (u_star - float(u_path)) / max(abs(u_star), eps)
+    gap = u_star - float(u_path)
+    scale = max(abs(u_star), eps)
+    return 0.0 if gap <= 1e-12 * scale else gap / scale
 
 
 def normalised_path_error(u_path: float, u_star: float, u_min: float) -> float:

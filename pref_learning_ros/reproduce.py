@@ -25,7 +25,7 @@ from .metrics import path_error, weight_error
 from .model import utility
 from .scenario import load_scenario, Scenario, ScenarioError
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2   # bump when run records change shape
 METHODS = ('regret', 'entropy')
 
 
@@ -142,6 +142,33 @@ def generalisation_pairs(scen: Scenario, rc: ReproConfig) -> dict[str, Any]:
         tw.append([weight_error(e, w_u) for e in est])
         tp.append(errs[train])
         test.append(np.delete(errs, train, axis=0).T)                 # (E, pairs - 1)
+    return _correlations(np.array(tw), np.array(tp), np.array(test))
+
+
+def generalisation_learned(scen: Scenario, records: list[dict[str, Any]]) -> dict[str, Any]:
+    """
+    Test the learner's own estimates on the other start–goal pairs (spec §7.3.4 protocol).
+
+    Every estimate ``ŵ_k`` of every run is trained on the run's pair; its path error there is
+    compared with the path error of ``P*(ŵ_k)`` planned on each other pair.
+    """
+    n_pairs = len(scen.start_goal_pairs)
+    tw, tp, test = [], [], []
+    for rec in records:
+        w_u = np.array(rec['true_weights'])
+        est = np.array(rec['estimates'])
+        errs = []
+        for k in range(n_pairs):
+            if k == rec['start_goal']:
+                continue
+            planner = scen.planner(k)
+            u_star = planner.optimal_path(w_u).utility(w_u, scen.sense)
+            u_est = utility(np.array([p.features for p in planner.optimal_paths(est)]), w_u,
+                            scen.sense)
+            errs.append([path_error(x, u_star) for x in u_est])
+        tw.append(rec['weight_error'])
+        tp.append(rec['path_error'])
+        test.append(np.array(errs).T)                                 # (K, pairs - 1)
     return _correlations(np.array(tw), np.array(tp), np.array(test))
 
 
@@ -285,6 +312,7 @@ def run_environment(env: str, rc: ReproConfig, out: FsPath, jobs: int,
     t = time.perf_counter()
     res['generalisation'] = generalisation_pairs(scen, rc)
     res['figures'].append(plot_generalisation(env, res['generalisation'], out))
+    res['generalisation_learned'] = {m: generalisation_learned(scen, r) for m, r in runs.items()}
     res['seconds']['generalisation'] = time.perf_counter() - t
     res['regret_median_zero_by'] = _median_zero_by(summary['regret']['path_error']['median'])
     res['entropy_median_zero_by'] = _median_zero_by(summary['entropy']['path_error']['median'])
@@ -339,7 +367,16 @@ def write_report(results: dict[str, Any], rc: ReproConfig, out: FsPath) -> FsPat
                   f'{paper.get("generalisation", "–")} | {_fmt(g["path_r_mean"], 2)} / '
                   f'{_fmt(g["weight_r_mean"], 2)} |',
                   f'| Pearson r pooled, path / weight | – | {_fmt(g["path_r_pooled"], 2)} / '
-                  f'{_fmt(g["weight_r_pooled"], 2)} |', '']
+                  f'{_fmt(g["weight_r_pooled"], 2)} |']
+        for m, gl in res['generalisation_learned'].items():
+            lines.append(f'| Pearson r train→test on the learned estimates ({m}), path / weight '
+                         f'| – | {_fmt(gl["path_r_mean"], 2)} / {_fmt(gl["weight_r_mean"], 2)} |')
+        lines.append('')
+        lines += ['The first generalisation rows use the spec §8 protocol (noisy estimates '
+                  f'`normalise(w_u + σz)`, {rc.gen_users} users × {rc.gen_estimates} estimates, '
+                  'σ log-uniform in [0.01, 10]); the last rows use the estimates the learners '
+                  'actually made, trained on the run\'s start–goal pair and tested on the others.',
+                  '']
         if env == 'mobile-s':
             ok1 = res['regret_median_zero_by'] is not None and res['regret_median_zero_by'] <= 7
             ok2 = r_fin < e_fin

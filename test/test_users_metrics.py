@@ -78,3 +78,9 @@ def test_easiness_is_the_chance_of_the_better_answer():
     assert easiness(1.0, 1.0) == 0.5
     assert easiness(-3.0, -1.0) == pytest.approx(1 / (1 + np.exp(-2.0)))
     assert easiness(0.0, 2.0, temperature=2.0) == pytest.approx(1 / (1 + np.exp(-1.0)))
+
+
+def test_path_error_ties_in_floating_point_are_zero():
+    u_star = -1234.5678
+    assert path_error(u_star * (1 + 1e-15), u_star) == 0.0
+    assert path_error(u_star * (1 + 1e-9), u_star) == pytest.approx(1e-9)
