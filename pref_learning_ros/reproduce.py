@@ -375,7 +375,7 @@ def write_report(results: dict[str, Any], rc: ReproConfig, out: FsPath) -> FsPat
         lines += ['The first generalisation rows use the spec §8 protocol (noisy estimates '
                   f'`normalise(w_u + σz)`, {rc.gen_users} users × {rc.gen_estimates} estimates, '
                   'σ log-uniform in [0.01, 10]); the last rows use the estimates the learners '
-                  'actually made, trained on the run\'s start–goal pair and tested on the others.',
+                  "actually made, trained on the run's start–goal pair and tested on the others.",
                   '']
         if env == 'mobile-s':
             ok1 = res['regret_median_zero_by'] is not None and res['regret_median_zero_by'] <= 7
