@@ -1,0 +1,24 @@
+"""Pure conversions between ``pref_learning_ros`` core objects and ROS 2 messages.
+
+No node logic lives here: every function takes plain values (or messages) and returns messages
+(or plain values), so all of it is tested without a running ROS graph. The import graph is
+one-way: ``pref_learning_ros.nodes`` -> ``msg_adapters`` -> the ROS-free core.
+"""
+
+from .answers import ANSWER_GRAMMAR, parse_answer
+from .arrays import matrix_to_msg, msg_to_matrix
+from .grid import GridInfo, grid_info, grid_to_msg, map_to_world, msg_to_grid, world_to_map
+from .paths import (msg_to_path, msg_to_poses, path_to_msg, quaternion_from_yaw, stamp_to_sec,
+                    sec_to_stamp, yaw_from_quaternion)
+from .planning import (decode_reply, decode_request, encode_error, encode_reply,
+                       encode_request, PlanReply, PlanRequest)
+from .query import answer_command, parse_summary, query_summary, status_line
+
+__all__ = [
+    'ANSWER_GRAMMAR', 'GridInfo', 'PlanReply', 'PlanRequest', 'answer_command', 'decode_reply',
+    'decode_request', 'encode_error', 'encode_reply', 'encode_request', 'grid_info',
+    'grid_to_msg', 'map_to_world', 'matrix_to_msg', 'msg_to_grid', 'msg_to_matrix',
+    'msg_to_path', 'msg_to_poses', 'parse_answer', 'parse_summary', 'path_to_msg',
+    'quaternion_from_yaw', 'query_summary', 'sec_to_stamp', 'stamp_to_sec', 'status_line',
+    'world_to_map', 'yaw_from_quaternion',
+]

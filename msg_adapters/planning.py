@@ -1,0 +1,148 @@
+"""The learner <-> planner protocol: "optimal paths and features for these weights".
+
+Both directions are ``std_msgs/Float64MultiArray`` so that no custom message package is needed.
+Every reply names its request, so replies are matched by id, never by arrival order, and a
+learner served by several planners simply keeps the first reply per id.
+
+Request (``planner/request``), the labelled 2-D layout of ``arrays.py``::
+
+    dim[0] = {label: 'request <id>', size: n, stride: n * d}
+    dim[1] = {label: '<feature names, comma separated>', size: d, stride: d}
+    data   = the n weight rows
+
+Reply (``planner/reply``), one message holding all n paths as labelled blocks::
+
+    dim[0] = {label: 'reply <id> <planner>', size: n, stride: len(data)}
+    dim[1] = {label: '<feature names>', size: d, stride: d}             block: n x d features
+    dim[2] = {label: 'pose_counts', size: n, stride: 1}                 block: n pose counts
+    dim[3] = {label: 'poses x,y,yaw,t', size: m, stride: 4}             block: m = sum of counts
+    data   = features | pose_counts | poses   (t is NaN for paths without a time axis)
+
+A refusal is a reply with no data and ``dim[0].label = 'error <id> <planner>: <reason>'``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from pref_learning_ros.model import Path
+
+from .arrays import matrix_to_msg, msg_to_matrix
+
+POSE_LABEL = 'poses x,y,yaw,t'
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    request_id: str
+    weights: np.ndarray          # (n, d)
+
+
+@dataclass(frozen=True)
+class PlanReply:
+    request_id: str
+    planner: str
+    paths: tuple[Path, ...]
+    error: Optional[str] = None
+
+
+def _token(value: str, what: str) -> str:
+    value = str(value)
+    if not value or any(c.isspace() for c in value):
+        raise ValueError(f'{what} must be a non-empty string without spaces, got {value!r}')
+    return value
+
+
+def encode_request(request_id: str, weights: np.ndarray,
+                   names: Sequence[str]) -> Float64MultiArray:
+    return matrix_to_msg(weights, names, f"request {_token(request_id, 'request id')}")
+
+
+def decode_request(msg: Float64MultiArray, names: Sequence[str]) -> PlanRequest:
+    """Raises ``ValueError`` for a malformed request (no id, wrong width, NaN, ...)."""
+    tag, _, w = msg_to_matrix(msg, names)
+    parts = tag.split()
+    if len(parts) != 2 or parts[0] != 'request':
+        raise ValueError(f"request label must be 'request <id>', got {tag!r}")
+    return PlanRequest(parts[1], w)
+
+
+def encode_reply(request_id: str, planner: str, names: Sequence[str],
+                 paths: Sequence[Path]) -> Float64MultiArray:
+    n, d = len(paths), len(names)
+    feats = np.array([p.features for p in paths], dtype=float).reshape(n, d)
+    counts = np.array([p.poses.shape[0] for p in paths], dtype=float)
+    blocks = []
+    for p in paths:
+        t = p.times if p.times is not None else np.full(p.poses.shape[0], np.nan)
+        blocks.append(np.column_stack([p.poses, t]))
+    poses = np.concatenate(blocks) if blocks else np.empty((0, 4))
+    data = np.concatenate([feats.ravel(), counts, poses.ravel()])
+    msg = Float64MultiArray()
+    msg.layout.dim = [
+        MultiArrayDimension(label=f"reply {_token(request_id, 'request id')} "
+                                  f"{_token(planner, 'planner name')}",
+                            size=n, stride=int(data.size)),
+        MultiArrayDimension(label=','.join(names), size=d, stride=d),
+        MultiArrayDimension(label='pose_counts', size=n, stride=1),
+        MultiArrayDimension(label=POSE_LABEL, size=int(poses.shape[0]), stride=4),
+    ]
+    msg.data = data.tolist()
+    return msg
+
+
+def encode_error(request_id: str, planner: str, reason: str) -> Float64MultiArray:
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(
+        label=f'error {request_id} {planner}: {reason}', size=0, stride=0)]
+    return msg
+
+
+def decode_reply(msg: Float64MultiArray, names: Optional[Sequence[str]] = None) -> PlanReply:
+    """Unpack a reply; raises ``ValueError`` saying what is malformed."""
+    dims = list(msg.layout.dim)
+    if not dims:
+        raise ValueError('reply has no layout')
+    head = dims[0].label
+    if head.startswith('error '):
+        ident, _, reason = head[len('error '):].partition(': ')
+        parts = ident.split()
+        if len(parts) != 2:
+            raise ValueError(f'malformed error reply label {head!r}')
+        return PlanReply(parts[0], parts[1], (), error=reason or 'unspecified')
+    parts = head.split()
+    if len(parts) != 3 or parts[0] != 'reply':
+        raise ValueError(f"reply label must be 'reply <id> <planner>', got {head!r}")
+    if len(dims) != 4 or dims[2].label != 'pose_counts' or dims[3].label != POSE_LABEL:
+        raise ValueError('reply layout must hold the blocks features, pose_counts, poses')
+    data = np.asarray(msg.data, dtype=float)
+    n, d, m = int(dims[0].size), int(dims[1].size), int(dims[3].size)
+    got_names = tuple(dims[1].label.split(',')) if dims[1].label else ()
+    if names is not None and got_names != tuple(names):
+        raise ValueError(f'reply features {got_names[:3]}... do not match the expected '
+                         f'{tuple(names)[:3]}... ({len(got_names)} vs {len(names)})')
+    if int(dims[2].size) != n or data.size != n * d + n + 4 * m:
+        raise ValueError(f'reply data holds {data.size} values, layout says '
+                         f'{n * d + n + 4 * m}')
+    feats = data[:n * d].reshape(n, d)
+    counts = data[n * d:n * d + n]
+    poses = data[n * d + n:].reshape(m, 4)
+    if not (np.all(np.isfinite(feats)) and np.all(np.isfinite(poses[:, :3]))):
+        raise ValueError('reply contains NaN or infinite features or poses')
+    if np.any(counts < 1) or np.any(counts != np.round(counts)) or counts.sum() != m:
+        raise ValueError('reply pose counts do not add up to the poses block')
+    out = []
+    lo = 0
+    for k in range(n):
+        hi = lo + int(counts[k])
+        t = poses[lo:hi, 3]
+        times = None if np.all(np.isnan(t)) else t
+        if times is not None and not np.all(np.isfinite(times)):
+            raise ValueError(f'reply path {k} has partly missing times')
+        out.append(Path(poses=poses[lo:hi, :3], features=feats[k], times=times))
+        lo = hi
+    return PlanReply(parts[1], parts[2], tuple(out))

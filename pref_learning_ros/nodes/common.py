@@ -1,0 +1,64 @@
+"""QoS profiles, parameter helpers and the shared ``main`` of every node."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Optional, Sequence
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# State topics (the current query, summary, status, estimate, plan, map): late joiners get
+# the last sample, as Nav2 does for /map.
+LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Operator input and request/reply traffic: matches `ros2 topic pub` and never replays old
+# answers to a restarted learner.
+VOLATILE = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def describe(text: str, *, lo: Optional[float] = None, hi: Optional[float] = None,
+             integer: bool = False, read_only: bool = False,
+             choices: Optional[Sequence[str]] = None) -> ParameterDescriptor:
+    """A ``ParameterDescriptor`` with a description and, if given, an inclusive range."""
+    if choices:
+        text = f"{text} (one of: {', '.join(choices)})"
+    d = ParameterDescriptor(description=text, read_only=read_only)
+    if lo is not None and hi is not None:
+        if integer:
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                         to_value=float(hi), step=0.0)]
+    return d
+
+
+def choice_param(node: Node, name: str, default: str, choices: Sequence[str],
+                 text: str) -> str:
+    """Declare a string parameter that must be one of ``choices``; raise if it is not."""
+    value = node.declare_parameter(name, default, describe(text, choices=choices,
+                                                           read_only=True)).value
+    if value not in choices:
+        raise ValueError(f"parameter {name} must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+def run_node(factory: Callable[..., Node], args: Optional[list[str]] = None,
+             **kwargs: Any) -> None:
+    """The ros2/demos main: init, spin, and on Ctrl-C or external shutdown clean up."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory(**kwargs)
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

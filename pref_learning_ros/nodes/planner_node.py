@@ -1,0 +1,115 @@
+"""Planner node: optimal paths and features for given weights, on one scenario.
+
+Serves ``planner/request`` (many weights at once; the reply carries the request id and this
+node's name, so several planners can serve one learner) and publishes the optimal path of the
+latest ``weights`` on ``plan`` (latched), its features on ``plan/features`` and the scenario's
+grid on ``~/map``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from msg_adapters import (decode_request, encode_error, encode_reply, grid_to_msg,
+                          matrix_to_msg, msg_to_matrix, path_to_msg, status_line)
+from nav_msgs.msg import OccupancyGrid, Path as PathMsg
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, String
+
+from pref_learning_ros.model import check_weights
+from pref_learning_ros.scenario import load_scenario
+
+from .common import describe, LATCHED, run_node, VOLATILE
+
+
+class PlannerNode(Node):
+    """Thin wrapper: messages in, ``LatticePlanner.optimal_paths`` out."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('planner', **kwargs)
+        name = self.declare_parameter('scenario', 'mobile-s', describe(
+            'bundled scenario name or path to a scenario file', read_only=True)).value
+        pair = self.declare_parameter('start_goal_pair', 0, describe(
+            'index of the start-goal pair to plan for', lo=0, hi=1023, integer=True,
+            read_only=True)).value
+        self.frame_id = self.declare_parameter('frame_id', 'map', describe(
+            'frame of the published paths and map', read_only=True)).value
+        self.scenario = load_scenario(name)
+        self.planner = self.scenario.planner(int(pair))
+        self.names = self.scenario.feature_names
+        self.planner_name = self.get_fully_qualified_name()
+        self.served = 0
+        self.rejected = 0
+        self._last: dict[str, Any] = {}
+
+        self.reply_pub = self.create_publisher(Float64MultiArray, 'planner/reply', VOLATILE)
+        self.plan_pub = self.create_publisher(PathMsg, 'plan', LATCHED)
+        self.plan_features_pub = self.create_publisher(Float64MultiArray, 'plan/features',
+                                                       LATCHED)
+        self.map_pub = self.create_publisher(OccupancyGrid, '~/map', LATCHED)
+        self.status_pub = self.create_publisher(String, '~/status', LATCHED)
+        self.request_sub = self.create_subscription(Float64MultiArray, 'planner/request',
+                                                    self.on_request, VOLATILE)
+        self.weights_sub = self.create_subscription(Float64MultiArray, 'weights',
+                                                    self.on_weights, LATCHED)
+        lat = self.scenario.lattice
+        self.map_pub.publish(grid_to_msg(lat.occupied, lat.cell_size, lat.origin, self.frame_id,
+                                         self.get_clock().now().to_msg()))
+        self._status(event='ready')
+        self.get_logger().info(f'planning on {self.scenario.name} pair {pair} '
+                               f'({self.scenario.dim} features)')
+
+    def _status(self, **fields: Any) -> None:
+        doc = {'planner': self.planner_name, 'scenario': self.scenario.name,
+               'served': self.served, 'rejected': self.rejected, **fields}
+        self.status_pub.publish(status_line(doc))
+
+    def _reject(self, what: str, reason: str) -> None:
+        self.rejected += 1
+        self.get_logger().warning(f'rejected {what}: {reason}')
+        self._status(event='rejected', input=what, reason=reason)
+
+    def on_request(self, msg: Float64MultiArray) -> None:
+        """Plan every weight row of a request and reply under the request's id."""
+        label = msg.layout.dim[0].label if msg.layout.dim else ''
+        rid: Optional[str] = None
+        parts = label.split()
+        if len(parts) == 2 and parts[0] == 'request':
+            rid = parts[1]
+        try:
+            req = decode_request(msg, self.names)
+            paths = self.planner.optimal_paths(req.weights)
+        except ValueError as exc:
+            self._reject(f'planner/request {rid or label!r}', str(exc))
+            if rid is not None:
+                self.reply_pub.publish(encode_error(rid, self.planner_name, str(exc)))
+            return
+        self.reply_pub.publish(encode_reply(req.request_id, self.planner_name, self.names,
+                                            paths))
+        self.served += 1
+        self._status(event='served', request=req.request_id, paths=len(paths))
+
+    def on_weights(self, msg: Float64MultiArray) -> None:
+        """Publish the optimal path of these weights on ``plan`` (and its features)."""
+        try:
+            tag, _, w = msg_to_matrix(msg, self.names)
+            if w.shape[0] != 1:
+                raise ValueError(f'expected one weight vector, got {w.shape[0]} rows')
+            w = check_weights(w[0], self.scenario.dim)
+            path = self.planner.optimal_path(w)
+        except ValueError as exc:
+            self._reject('weights', str(exc))
+            return
+        stamp = self.get_clock().now().to_msg()
+        self.plan_pub.publish(path_to_msg(path, stamp, self.frame_id))
+        self.plan_features_pub.publish(matrix_to_msg(path.features, self.names,
+                                                     f'plan {tag}'.strip()))
+        self._status(event='planned', weights=tag or 'unlabelled', poses=len(path.poses))
+
+
+def main(args: Optional[list[str]] = None) -> None:
+    run_node(PlannerNode, args)
+
+
+if __name__ == '__main__':
+    main()

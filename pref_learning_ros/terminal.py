@@ -1,0 +1,52 @@
+"""Terminal drawings for an operator: two paths side by side on a grid map (ROS-free)."""
+
+from __future__ import annotations
+
+from typing import Optional, Sequence
+
+import numpy as np
+
+_ARROWS = ('>', '^', '<', 'v')          # yaw 0, pi/2, pi, -pi/2
+
+
+def _cell(x: float, y: float, origin: tuple[float, float], res: float,
+          shape: tuple[int, int]) -> Optional[tuple[int, int]]:
+    if x < origin[0] or y < origin[1]:
+        return None
+    mx, my = int((x - origin[0]) // res), int((y - origin[1]) // res)
+    return (mx, my) if mx < shape[1] and my < shape[0] else None
+
+
+def draw_path(cells: np.ndarray, resolution: float, origin: tuple[float, float],
+              poses: np.ndarray) -> list[str]:
+    """Rows of text (top row = largest y) for ``cells[y, x]`` (0 free, >0 occupied, -1
+    unknown) with the path drawn as heading arrows, ``S`` at the start and ``G`` at the goal.
+    """
+    cells = np.asarray(cells)
+    h, w = cells.shape
+    art = np.full((h, w), '. ', dtype='<U2')
+    art[cells > 0] = '##'
+    art[cells < 0] = '? '
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    for k, (x, y, yaw) in enumerate(poses):
+        c = _cell(x, y, origin, resolution, (h, w))
+        if c is None:
+            continue
+        arrow = _ARROWS[int(np.round(yaw / (np.pi / 2))) % 4]
+        if k > 0 and art[c[1], c[0]] == 'S ':
+            continue                      # turning on the spot at the start keeps its S
+        mark = 'S' if k == 0 else ('G' if k == len(poses) - 1 else arrow)
+        art[c[1], c[0]] = mark + ' '
+    return [''.join(row).rstrip().ljust(2 * w) for row in art[::-1]]
+
+
+def side_by_side(cells: np.ndarray, resolution: float, origin: tuple[float, float],
+                 paths: Sequence[np.ndarray], titles: Sequence[str] = ('A', 'B'),
+                 gap: int = 4) -> str:
+    """Several paths drawn next to each other on the same grid, each under its title."""
+    drawings = [draw_path(cells, resolution, origin, p) for p in paths]
+    width = max(len(r) for d in drawings for r in d)
+    lines = [(' ' * gap).join(t.ljust(width) for t in titles).rstrip()]
+    for rows in zip(*drawings):
+        lines.append((' ' * gap).join(r.ljust(width) for r in rows).rstrip())
+    return '\n'.join(lines)

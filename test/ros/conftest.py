@@ -1,0 +1,69 @@
+"""In-process ROS 2 fixtures: a Context per test, nodes destroyed before shutdown.
+
+Every test runs on a private ``ROS_DOMAIN_ID`` with localhost-only discovery, so runs on one
+machine never hear each other. rclpy is expected to be installed (CI installs it); the test
+modules only skip, via ``pytest.importorskip``, as a fallback.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import os
+import time
+from typing import Any, Callable
+
+import pytest
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', str(40 + os.getpid() % 20))
+DOMAIN_ID = int(os.environ['ROS_DOMAIN_ID'])
+
+
+@dataclass
+class Graph:
+    """An executor plus the nodes of one test."""
+
+    executor: Any
+    context: Any
+    nodes: list = field(default_factory=list)
+
+    def add(self, factory: Callable[..., Any], **kwargs: Any) -> Any:
+        node = factory(context=self.context, **kwargs)
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def spin_until(self, done: Callable[[], bool], timeout: float = 10.0) -> bool:
+        """Spin in short slices until ``done()`` holds or ``timeout`` seconds pass."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if done():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return bool(done())
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+
+@pytest.fixture
+def context():
+    rclpy = pytest.importorskip('rclpy')
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture
+def graph(context):
+    from rclpy.executors import SingleThreadedExecutor
+    ex = SingleThreadedExecutor(context=context)
+    g = Graph(ex, context)
+    yield g
+    for node in g.nodes:
+        ex.remove_node(node)
+        node.destroy_node()
+    ex.shutdown()
