@@ -39,8 +39,8 @@ class PlannerNode(Node):
         self.names = self.scenario.feature_names
         self.planner_name = self.get_fully_qualified_name()
         self.served = 0
+        self.planned = 0
         self.rejected = 0
-        self._last: dict[str, Any] = {}
 
         self.reply_pub = self.create_publisher(Float64MultiArray, 'planner/reply', VOLATILE)
         self.plan_pub = self.create_publisher(PathMsg, 'plan', LATCHED)
@@ -104,6 +104,7 @@ class PlannerNode(Node):
         self.plan_pub.publish(path_to_msg(path, stamp, self.frame_id))
         self.plan_features_pub.publish(matrix_to_msg(path.features, self.names,
                                                      f'plan {tag}'.strip()))
+        self.planned += 1
         self._status(event='planned', weights=tag or 'unlabelled', poses=len(path.poses))
 
 

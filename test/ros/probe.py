@@ -12,16 +12,18 @@ LATCHED_DEEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
 VOLATILE_DEEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.VOLATILE)
 
+VOLATILE_TOPICS = ('planner/request', 'planner/reply', 'query/answer')
+
 
 class Probe(Node):
     """``Probe(context=ctx, topics={'query/status': String, ...})``; ``got[topic]`` lists."""
 
-    def __init__(self, topics: dict[str, Any], name: str = 'probe', latched: bool = True,
-                 **kwargs: Any) -> None:
+    def __init__(self, topics: dict[str, Any], name: str = 'probe',
+                 volatile: tuple[str, ...] = VOLATILE_TOPICS, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self.got: dict[str, list] = {t: [] for t in topics}
-        qos = LATCHED_DEEP if latched else VOLATILE_DEEP
         for topic, mtype in topics.items():
+            qos = VOLATILE_DEEP if topic in volatile else LATCHED_DEEP
             self.create_subscription(mtype, topic, lambda m, t=topic: self.got[t].append(m),
                                      qos)
         self.pubs: dict[str, Any] = {}
