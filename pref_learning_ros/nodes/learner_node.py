@@ -16,6 +16,7 @@ from msg_adapters import (answer_command, decode_reply, encode_request,
                           matrix_to_msg, parse_answer, path_to_msg, query_summary,
                           stamp_to_sec, status_line)
 from nav_msgs.msg import Path as PathMsg
+import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
@@ -130,6 +131,9 @@ class LearnerNode(Node):
                 doc['reason'] = s.reason
         if self.latencies_ms:
             doc['answer_to_query_ms'] = round(self.latencies_ms[-1], 3)
+            if s is not None and s.done:
+                doc['answer_to_query_ms_median'] = round(float(np.median(self.latencies_ms)),
+                                                         3)
         doc['last'] = self._last
         doc.update(extra)
         self.status_pub.publish(status_line(doc))

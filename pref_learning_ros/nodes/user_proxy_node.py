@@ -60,6 +60,9 @@ class UserProxyNode(Node):
             read_only=True)).value
         p = dp('p', scen.p, describe('pstep: probability of picking the better path',
                                      lo=0.0, hi=1.0, read_only=True)).value
+        self.answer_delay = dp('answer_delay', 0.0, describe(
+            'simulated: seconds of "thinking" before each answer is published', lo=0.0,
+            hi=3600.0)).value
         self.names = scen.feature_names
         self.out = output_stream if output_stream is not None else sys.stdout
         self.answered: set[int] = set()
@@ -132,11 +135,26 @@ class UserProxyNode(Node):
         if qid in self.answered:
             return                               # a repeat of a query already answered
         if self.user is not None:
-            self._answer(qid, self.user.choose(f[0], f[1]))
+            choice = self.user.choose(f[0], f[1])     # drawn now: the stream order is fixed
+            if self.answer_delay <= 0:
+                self._answer(qid, choice)
+            else:
+                self.answered.add(qid)
+                self._delayed(qid, choice)
             return
         with self._lock:
             self._pending = qid
         self._show()
+
+    def _delayed(self, qid: int, choice: int) -> None:
+        timer = None
+
+        def fire() -> None:
+            timer.cancel()
+            self.destroy_timer(timer)
+            self._answer(qid, choice)
+
+        timer = self.create_timer(self.answer_delay, fire)
 
     # -- operator -----------------------------------------------------------------------------
     def on_summary(self, msg: String) -> None:
