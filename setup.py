@@ -29,6 +29,10 @@ setup(
     entry_points={
         'console_scripts': [
             'pref-learning = pref_learning_ros.cli:main',
+            'planner_node = pref_learning_ros.nodes.planner_node:main',
+            'learner_node = pref_learning_ros.nodes.learner_node:main',
+            'user_proxy_node = pref_learning_ros.nodes.user_proxy_node:main',
+            'pref_learning_demo = pref_learning_ros.demo:main',
         ],
     },
 )

@@ -24,27 +24,41 @@ import yaml
 NODES = ('planner_node', 'learner_node', 'user_proxy_node')
 
 
-def _env(domain_id: int) -> dict[str, str]:
+def _env(domain_id: int, with_source: bool = True) -> dict[str, str]:
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['ROS_DOMAIN_ID'] = str(domain_id)
     env['PYTHONUNBUFFERED'] = '1'
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    env['PYTHONPATH'] = os.pathsep.join(p for p in (here, env.get('PYTHONPATH')) if p)
+    if with_source:             # the nodes import this very source tree
+        here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        env['PYTHONPATH'] = os.pathsep.join(p for p in (here, env.get('PYTHONPATH')) if p)
     return env
 
 
-def _spawn(node: str, params: dict[str, Any], env: dict[str, str],
-           log_level: str) -> subprocess.Popen:
-    cmd = [sys.executable, '-m', f'pref_learning_ros.nodes.{node}', '--ros-args',
-           '--log-level', log_level]
+def _spawn(node: str, params: dict[str, Any], env: dict[str, str], log_level: str,
+           exec_dir: Optional[str] = None) -> subprocess.Popen:
+    """Start one node: ``python -m pref_learning_ros.nodes.<node>`` or an installed script."""
+    if exec_dir:
+        cmd = [os.path.join(exec_dir, node)]
+    else:
+        cmd = [sys.executable, '-m', f'pref_learning_ros.nodes.{node}']
+    cmd += ['--ros-args', '--log-level', log_level]
     for k, v in params.items():
         cmd += ['-p', f'{k}:={v}']
     return subprocess.Popen(cmd, env=env)
 
 
-def _stop(procs: list[subprocess.Popen], timeout: float = 10.0) -> list[Optional[int]]:
-    """SIGINT every node (they shut down cleanly), then wait; kill only what hangs."""
+def _stop(procs: list[subprocess.Popen], timeout: float = 10.0,
+          signalled: bool = False) -> list[Optional[int]]:
+    """SIGINT every node (they shut down cleanly), then wait; kill only what hangs.
+
+    After a Ctrl-C the nodes (same process group) already have their SIGINT: give them a
+    moment before sending one of our own.
+    """
+    if signalled:
+        grace = time.monotonic() + 3.0
+        while time.monotonic() < grace and any(p.poll() is None for p in procs):
+            time.sleep(0.05)
     for p in procs:
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
@@ -76,13 +90,16 @@ def main(argv: Optional[list[str]] = None) -> int:
                     help='ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else one from the pid)')
     ap.add_argument('--timeout', type=float, default=120.0, help='seconds for the session')
     ap.add_argument('--log-level', default='warn', help='log level of the three nodes')
+    ap.add_argument('--exec-dir', default=None,
+                    help='start the installed node executables from this folder (e.g. a '
+                         'colcon install/<pkg>/lib/<pkg>) instead of python -m')
     ap.add_argument('--think', type=float, default=0.0,
                     help="the simulated user's seconds before each answer")
     args = ap.parse_args(argv)
     domain = args.domain_id
     if domain is None:
         domain = int(os.environ.get('ROS_DOMAIN_ID') or 1 + os.getpid() % 100)
-    env = _env(domain)
+    env = _env(domain, with_source=args.exec_dir is None)
     os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
 
     import rclpy
@@ -156,10 +173,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     # Planner and learner first; the simulated user only once this monitor hears both (it
     # holds query 1, latched), so that the monitor sees the whole session.
     common = {'scenario': args.scenario}
+    spawn_args = (env, args.log_level, args.exec_dir)
     procs = [
-        _spawn('planner_node', {**common, 'start_goal_pair': pair}, env, args.log_level),
+        _spawn('planner_node', {**common, 'start_goal_pair': pair}, *spawn_args),
         _spawn('learner_node', {**common, 'seed': args.seed, 'run': args.run,
-                                'max_iterations': args.iterations}, env, args.log_level),
+                                'max_iterations': args.iterations}, *spawn_args),
     ]
     ok, interrupted = False, False
     end = time.monotonic() + args.timeout
@@ -170,7 +188,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         procs.append(_spawn('user_proxy_node', {**common, 'mode': 'simulated',
                                                 'seed': args.seed, 'run': args.run,
                                                 'answer_delay': args.think},
-                            env, args.log_level))
+                            *spawn_args))
         while time.monotonic() < end:
             ex.spin_once(timeout_sec=0.05)
             st = seen['status'] or {}
@@ -186,7 +204,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         interrupted = True
         print('\n[demo] interrupted: stopping the nodes', flush=True)
     finally:
-        codes = _stop(procs)
+        codes = _stop(procs, signalled=interrupted)
         ex.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()

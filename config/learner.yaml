@@ -1,0 +1,17 @@
+# Parameters of the learner node (python -m pref_learning_ros.nodes.learner_node
+#   --ros-args --params-file config/learner.yaml).
+/**/learner:
+  ros__parameters:
+    scenario: mobile-s          # weight space, feature names and defaults come from here
+    seed: 0                     # Omega = run_streams(seed, run).bank, as experiment.run_once
+    run: 0
+    bank_size: 200              # |Omega|
+    p: 0.85                     # p-model: probability that an answer is right, in (0.5, 1]
+    method: regret              # regret | deterministic | random
+    form: excess                # excess | literal (regret form)
+    max_iterations: 10          # answers to collect
+    stop_threshold: 0.0         # stop once the open regret falls below this; 0 = never
+    request_block: 50           # weights per planner request while building Omega
+    request_timeout: 2.0        # s before an unanswered planner request is sent again
+    planner_name: ''            # only replies from this planner ('' = first reply wins)
+    frame_id: map

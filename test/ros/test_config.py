@@ -1,0 +1,35 @@
+"""The shipped params files load into the nodes, also under a namespace (`/**/` keys)."""
+
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip('rclpy')
+
+import yaml  # noqa: E402
+
+from pref_learning_ros.nodes.learner_node import LearnerNode  # noqa: E402
+from pref_learning_ros.nodes.planner_node import PlannerNode  # noqa: E402
+from pref_learning_ros.nodes.user_proxy_node import UserProxyNode  # noqa: E402
+
+CONFIG = Path(__file__).resolve().parents[2] / 'config'
+
+
+@pytest.mark.parametrize('node, file, changes', [
+    (PlannerNode, 'planner.yaml', {'start_goal_pair': 2}),
+    (LearnerNode, 'learner.yaml', {'max_iterations': 7, 'stop_threshold': 0.01}),
+    (UserProxyNode, 'user_proxy.yaml', {'user_model': 'pstep', 'temperature': 2.5}),
+])
+def test_params_file_applies_under_a_namespace(graph, tmp_path, node, file, changes):
+    doc = yaml.safe_load((CONFIG / file).read_text())
+    (key,) = doc
+    assert key.startswith('/**/')
+    shipped = doc[key]['ros__parameters']
+    doc[key]['ros__parameters'] = {**shipped, **changes}
+    params = tmp_path / file
+    params.write_text(yaml.safe_dump(doc))
+    n = graph.add(node, cli_args=['--ros-args', '--params-file', str(params),
+                                  '-r', '__ns:=/robot1'])
+    assert n.get_namespace() == '/robot1'
+    for name, value in {**shipped, **changes}.items():
+        assert n.get_parameter(name).value == value, name
