@@ -12,9 +12,6 @@ import time
 from typing import Any, Optional
 import uuid
 
-from msg_adapters import (answer_command, decode_reply, encode_request,
-                          matrix_to_msg, parse_answer, path_to_msg, query_summary,
-                          stamp_to_sec, status_line)
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
 from rclpy.node import Node
@@ -22,6 +19,9 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
 import yaml
 
+from msg_adapters import (answer_command, decode_reply, encode_request,
+                          matrix_to_msg, parse_answer, path_to_msg, query_summary,
+                          stamp_to_sec, status_line)
 from pref_learning_ros.bank import Bank, REGRET_FORMS
 from pref_learning_ros.experiment import run_streams
 from pref_learning_ros.learning import Learner, METHODS, Query

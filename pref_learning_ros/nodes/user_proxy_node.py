@@ -14,14 +14,14 @@ import sys
 import threading
 from typing import Any, Optional, TextIO
 
-from msg_adapters import (msg_to_grid, msg_to_matrix, msg_to_poses, parse_answer,
-                          parse_summary, stamp_to_sec, status_line)
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
 
+from msg_adapters import (msg_to_grid, msg_to_matrix, msg_to_poses, parse_answer,
+                          parse_summary, stamp_to_sec, status_line)
 from pref_learning_ros.experiment import run_streams
 from pref_learning_ros.model import check_weights
 from pref_learning_ros.scenario import load_scenario

@@ -1,8 +1,8 @@
 """In-process ROS 2 fixtures: a Context per test, nodes destroyed before shutdown.
 
 Every test runs on a private ``ROS_DOMAIN_ID`` with localhost-only discovery, so runs on one
-machine never hear each other. rclpy is expected to be installed (CI installs it); the test
-modules only skip, via ``pytest.importorskip``, as a fallback.
+machine never hear each other. rclpy is expected to be installed (CI installs it); without it
+this whole folder is skipped (``pytest.importorskip`` below) as a fallback.
 """
 
 from __future__ import annotations
@@ -17,6 +17,9 @@ import pytest
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(40 + os.getpid() % 20))
 DOMAIN_ID = int(os.environ['ROS_DOMAIN_ID'])
+
+rclpy = pytest.importorskip('rclpy')
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
 
 @dataclass
@@ -50,7 +53,6 @@ class Graph:
 
 @pytest.fixture
 def context():
-    rclpy = pytest.importorskip('rclpy')
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN_ID)
     yield ctx
@@ -59,7 +61,6 @@ def context():
 
 @pytest.fixture
 def graph(context):
-    from rclpy.executors import SingleThreadedExecutor
     ex = SingleThreadedExecutor(context=context)
     g = Graph(ex, context)
     yield g

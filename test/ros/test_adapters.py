@@ -2,18 +2,16 @@
 
 import math
 
+from builtin_interfaces.msg import Time
+from nav_msgs.msg import OccupancyGrid
 import numpy as np
 import pytest
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
-pytest.importorskip('rclpy')
+import msg_adapters as ma
+from pref_learning_ros.model import Path
+from pref_learning_ros.scenario import load_scenario
 
-from builtin_interfaces.msg import Time  # noqa: E402
-from nav_msgs.msg import OccupancyGrid  # noqa: E402
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String  # noqa: E402
-
-import msg_adapters as ma  # noqa: E402
-from pref_learning_ros.model import Path  # noqa: E402
-from pref_learning_ros.scenario import load_scenario  # noqa: E402
 
 NAMES = ('a', 'b', 'time')
 

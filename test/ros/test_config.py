@@ -3,14 +3,12 @@
 from pathlib import Path
 
 import pytest
+import yaml
 
-pytest.importorskip('rclpy')
+from pref_learning_ros.nodes.learner_node import LearnerNode
+from pref_learning_ros.nodes.planner_node import PlannerNode
+from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
 
-import yaml  # noqa: E402
-
-from pref_learning_ros.nodes.learner_node import LearnerNode  # noqa: E402
-from pref_learning_ros.nodes.planner_node import PlannerNode  # noqa: E402
-from pref_learning_ros.nodes.user_proxy_node import UserProxyNode  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
 

@@ -1,20 +1,19 @@
 """The planner node answers requests with exactly the core's paths, and rejects bad input."""
 
+from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
+from probe import Probe
 import pytest
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray, String
+import yaml
 
-pytest.importorskip('rclpy')
+import msg_adapters as ma
+from pref_learning_ros.nodes.common import LATCHED
+from pref_learning_ros.nodes.planner_node import PlannerNode
+from pref_learning_ros.scenario import load_scenario
 
-from nav_msgs.msg import OccupancyGrid, Path as PathMsg  # noqa: E402
-from probe import Probe  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from std_msgs.msg import Float64MultiArray, String  # noqa: E402
-import yaml  # noqa: E402
-
-import msg_adapters as ma  # noqa: E402
-from pref_learning_ros.nodes.common import LATCHED  # noqa: E402
-from pref_learning_ros.nodes.planner_node import PlannerNode  # noqa: E402
-from pref_learning_ros.scenario import load_scenario  # noqa: E402
 
 SCEN = load_scenario('mobile-s')
 NAMES = SCEN.feature_names
@@ -170,7 +169,6 @@ def test_bad_requests_are_refused_with_a_status(graph, case):
 
 
 def test_out_of_range_parameter_fails_loudly(graph):
-    from rclpy.exceptions import InvalidParameterValueException
     with pytest.raises(InvalidParameterValueException):
         PlannerNode(context=graph.context,
                     parameter_overrides=[Parameter('start_goal_pair', value=-1)])

@@ -3,29 +3,26 @@
 import io
 import os
 
+from nav_msgs.msg import Path as PathMsg
 import numpy as np
+from probe import Probe
 import pytest
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray, String
+import yaml
 
-pytest.importorskip('rclpy')
-
-from nav_msgs.msg import Path as PathMsg  # noqa: E402
-from probe import Probe  # noqa: E402
-from rclpy.exceptions import InvalidParameterValueException  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from std_msgs.msg import Float64MultiArray, String  # noqa: E402
-import yaml  # noqa: E402
-
-import msg_adapters as ma  # noqa: E402
-from pref_learning_ros.experiment import (build_bank, run_once, run_streams,  # noqa: E402
+import msg_adapters as ma
+from pref_learning_ros.experiment import (build_bank, run_once, run_streams,
                                           SimulationConfig, true_weights)
-from pref_learning_ros.learning import Learner  # noqa: E402
-from pref_learning_ros.metrics import path_error, weight_error  # noqa: E402
-from pref_learning_ros.model import utility  # noqa: E402
-from pref_learning_ros.nodes.common import LATCHED  # noqa: E402
-from pref_learning_ros.nodes.learner_node import LearnerNode  # noqa: E402
-from pref_learning_ros.nodes.planner_node import PlannerNode  # noqa: E402
-from pref_learning_ros.nodes.user_proxy_node import UserProxyNode  # noqa: E402
-from pref_learning_ros.scenario import load_scenario  # noqa: E402
+from pref_learning_ros.learning import Learner
+from pref_learning_ros.metrics import path_error, weight_error
+from pref_learning_ros.model import utility
+from pref_learning_ros.nodes.common import LATCHED
+from pref_learning_ros.nodes.learner_node import LearnerNode
+from pref_learning_ros.nodes.planner_node import PlannerNode
+from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
+from pref_learning_ros.scenario import load_scenario
 
 SCEN = load_scenario('mobile-s')
 NAMES = SCEN.feature_names
@@ -333,4 +330,3 @@ def test_true_weights_parameter_sets_the_hidden_user(graph):
     w_u = true_weights(SCEN, 7, 7)
     probe, learner, user = start(graph, proxy_kw={'true_weights': w_u.tolist()})
     np.testing.assert_array_equal(user.user.weights, w_u)
-
