@@ -171,6 +171,11 @@ class UserProxyNode(Node):
         self._show()
 
     def on_path(self, which: str, msg: PathMsg) -> None:
+        try:
+            msg_to_poses(msg)
+        except ValueError as exc:
+            self._reject(f'query/path_{which}', str(exc))
+            return
         self._paths[which] = msg
         self._show()
 

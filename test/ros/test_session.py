@@ -304,6 +304,39 @@ def test_operator_mode_shows_both_paths_and_takes_keyboard_answers(graph):
     keys.close()
 
 
+def _bad_operator_inputs():
+    from nav_msgs.msg import OccupancyGrid
+    path = PathMsg()
+    path.poses = [ma.path_to_msg(SCEN.planner(0).optimal_path(
+        SCEN.weight_space.sample(np.random.default_rng(0), 1)[0])).poses[0]]
+    path.poses[0].pose.position.y = float('inf')
+    grid = ma.grid_to_msg(SCEN.lattice.occupied, 30.0)
+    grid.data = grid.data[:-1]
+    return {'query/summary': (String, String(data='{not: [yaml')),
+            'query/path_a': (PathMsg, path), 'query/path_b': (PathMsg, path),
+            'planner/map': (OccupancyGrid, grid)}
+
+
+@pytest.mark.parametrize('topic', list(_bad_operator_inputs()))
+def test_operator_proxy_rejects_bad_inputs(graph, topic):
+    probe = graph.add(Probe, topics=TOPICS)
+    screen = io.StringIO()
+    r, w = os.pipe()
+    keys = os.fdopen(r, 'r')
+    user = graph.add(UserProxyNode, input_stream=keys, output_stream=screen,
+                     parameter_overrides=_p(mode='operator'))
+    mtype, msg = _bad_operator_inputs()[topic]
+    probe.publisher(topic, mtype, LATCHED).publish(msg)
+    assert graph.spin_until(lambda: user.rejected == 1)
+    assert graph.spin_until(lambda: probe.got['user_proxy/status'] and yaml.safe_load(
+        probe.last('user_proxy/status').data).get('input') == topic)
+    assert user._paths == {'a': None, 'b': None} and user._summary is None
+    assert user._grid is None and screen.getvalue() == ''
+    os.close(w)
+    user._reader.join(timeout=5)
+    keys.close()
+
+
 @pytest.mark.parametrize('node, params', [
     (LearnerNode, {'max_iterations': 0}),
     (LearnerNode, {'p': 1.5}),
