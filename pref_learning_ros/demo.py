@@ -108,7 +108,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64MultiArray, String
 
-    from msg_adapters import msg_to_matrix
+    from msg_adapters import decode_reply, encode_request, msg_to_matrix
     from pref_learning_ros.experiment import run_once, SimulationConfig, true_weights
     from pref_learning_ros.metrics import path_error
     from pref_learning_ros.model import utility
@@ -124,21 +124,29 @@ def main(argv: Optional[list[str]] = None) -> int:
 
     deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    volatile = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
     rclpy.init(domain_id=domain)
     node = Node('demo_monitor')
-    seen: dict[str, Any] = {'queries': {}, 'answers': {}, 'errors': {}, 'status': None,
-                            'printed': 0}
+    seen: dict[str, Any] = {'queries': {}, 'answers': {}, 'errors': {}, 'estimates': {},
+                            'status': None, 'printed': 0}
 
-    def show() -> None:
-        """Print query k, its answer and the path error after it, strictly in order."""
-        while True:
+    def show(final: bool = False) -> None:
+        """Print query k, its answer and the path error after it, strictly in order.
+
+        State topics are latched with depth 1, so a sample can be superseded before this
+        monitor reads it; at the end, whatever was not seen is printed as such.
+        """
+        while seen['printed'] < len(seen['answers']):
             k = seen['printed'] + 1
-            if not all(k in seen[key] for key in ('queries', 'answers', 'errors')):
+            have = all(k in seen[key] for key in ('queries', 'answers', 'errors'))
+            if not (have or final):
                 return
-            print(f"query {k}: A and B differ in {_differs(seen['queries'][k])}\n"
-                  f"  answer: {seen['answers'][k]}\n"
+            q, err = seen['queries'].get(k), seen['errors'].get(k)
+            print(f"query {k}: A and B differ in {_differs(q) if q else '(not seen)'}\n"
+                  f"  answer: {seen['answers'].get(k, '(not seen)')}\n"
                   f"  path error after {k} answer{'s' if k > 1 else ''}: "
-                  f"{seen['errors'][k]:.4f}", flush=True)
+                  f"{'(not seen)' if err is None else f'{err:.4f}'}", flush=True)
             seen['printed'] = k
 
     def on_summary(msg: String) -> None:
@@ -149,29 +157,41 @@ def main(argv: Optional[list[str]] = None) -> int:
 
     def on_status(msg: String) -> None:
         st = seen['status'] = yaml.safe_load(msg.data)
+        for k, ab in enumerate(str(st.get('answers') or ''), start=1):
+            seen['answers'].setdefault(k, f'{k}:{ab}')
         last = str(st.get('last', ''))
-        if last.startswith('accepted '):
-            qid, _, ab = last.split()[1].partition(':')
-            seen['answers'].setdefault(int(qid), f'{qid}:{ab}')
-        elif last.startswith('rejected'):
+        if last.startswith('rejected'):
             print(f'  learner {last}', flush=True)
         show()
 
-    def on_plan(msg: Float64MultiArray) -> None:
-        tag, _, f = msg_to_matrix(msg, scen.feature_names)
-        if tag.startswith('plan estimate '):
-            seen['errors'][int(tag.split()[-1])] = path_error(
-                float(utility(f[0], w_u, scen.sense)), u_star)
+    def on_estimate(msg: Float64MultiArray) -> None:
+        """Ask the planner (over ROS, by request id) for the path of each estimate."""
+        tag, _, w = msg_to_matrix(msg, scen.feature_names)
+        if tag.startswith('estimate '):
+            k = int(tag.split()[-1])
+            seen['estimates'][k] = w
+            request_pub.publish(encode_request(f'demo.{k}', w, scen.feature_names))
+
+    def on_reply(msg: Float64MultiArray) -> None:
+        reply = decode_reply(msg, scen.feature_names)
+        if reply.request_id.startswith('demo.') and not reply.error:
+            k = int(reply.request_id.split('.')[1])
+            seen['errors'].setdefault(k, path_error(
+                float(utility(reply.paths[0].features, w_u, scen.sense)), u_star))
         show()
 
     node.create_subscription(String, 'query/summary', on_summary, deep)
     node.create_subscription(String, 'query/status', on_status, deep)
-    plan_sub = node.create_subscription(Float64MultiArray, 'plan/features', on_plan, deep)
+    node.create_subscription(Float64MultiArray, 'weights', on_estimate, deep)
+    reply_sub = node.create_subscription(Float64MultiArray, 'planner/reply', on_reply,
+                                         volatile)
+    request_pub = node.create_publisher(Float64MultiArray, 'planner/request', volatile)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
 
     # Planner and learner first; the simulated user only once this monitor hears both (it
-    # holds query 1, latched), so that the monitor sees the whole session.
+    # holds query 1, latched, and the planner answers its requests), so that the monitor sees
+    # the whole session.
     common = {'scenario': args.scenario}
     spawn_args = (env, args.log_level, args.exec_dir)
     procs = [
@@ -183,18 +203,26 @@ def main(argv: Optional[list[str]] = None) -> int:
     end = time.monotonic() + args.timeout
     try:
         while time.monotonic() < end and not (1 in seen['queries']
-                                              and plan_sub.get_publisher_count() > 0):
+                                              and reply_sub.get_publisher_count() > 0
+                                              and request_pub.get_subscription_count() > 0):
             ex.spin_once(timeout_sec=0.05)
         procs.append(_spawn('user_proxy_node', {**common, 'mode': 'simulated',
                                                 'seed': args.seed, 'run': args.run,
                                                 'answer_delay': args.think},
                             *spawn_args))
+        done_at = None
         while time.monotonic() < end:
             ex.spin_once(timeout_sec=0.05)
             st = seen['status'] or {}
-            if st.get('state') == 'done' and seen['printed'] >= st.get('iteration', 0):
-                ok = True
-                break
+            if st.get('state') == 'done':
+                done_at = done_at or time.monotonic()
+                if seen['printed'] >= st.get('iteration', 0):
+                    ok = True
+                    break
+                if time.monotonic() - done_at > 5.0:     # give up waiting for stragglers
+                    show(final=True)
+                    ok = True
+                    break
             if any(p.poll() is not None for p in procs):
                 print('[demo] a node exited early', file=sys.stderr)
                 break

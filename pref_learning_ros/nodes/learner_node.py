@@ -127,6 +127,7 @@ class LearnerNode(Node):
         else:
             doc['query_id'] = s.current.id if s.current else None
             doc['open_regret'] = float(s.open_regret)
+            doc['answers'] = ''.join('AB'[a.choice] for a in s.learner.history)
             if s.done:
                 doc['reason'] = s.reason
         if self.latencies_ms:

@@ -29,7 +29,8 @@ NAMES = SCEN.feature_names
 TOPICS = {'query/answer': String, 'query/status': String, 'query/summary': String,
           'query/features': Float64MultiArray, 'query/path_a': PathMsg,
           'query/path_b': PathMsg, 'weights': Float64MultiArray,
-          'plan/features': Float64MultiArray, 'user_proxy/status': String}
+          'plan/features': Float64MultiArray, 'user_proxy/status': String,
+          'planner/reply': Float64MultiArray}
 
 
 def _p(**kw):
@@ -75,7 +76,7 @@ def test_ros_session_reproduces_the_core_run(graph, seed):
     rec, w_u, u_star = reference(seed, run)
     probe, learner, _ = start(graph, seed, run)
     assert graph.spin_until(lambda: learner.session is not None and learner.session.done
-                            and len(probe.got['plan/features']) == 10, timeout=30)
+                            and len(probe.got['weights']) == 10, timeout=30)
     answers = [m.data for m in probe.got['query/answer']]
     assert answers == [f'{k + 1}:{a}' for k, a in enumerate(rec['answers'])]
     hist = learner.session.learner.history
@@ -84,10 +85,22 @@ def test_ros_session_reproduces_the_core_run(graph, seed):
     assert [t for t, _, _ in w_hats] == [f'estimate {k}' for k in range(1, 11)]
     np.testing.assert_allclose([weight_error(w[0], w_u) for _, _, w in w_hats],
                                rec['weight_error'], rtol=1e-9, atol=1e-12)
-    plans = [ma.msg_to_matrix(m, NAMES) for m in probe.got['plan/features']]
-    assert [t for t, _, _ in plans] == [f'plan estimate {k}' for k in range(1, 11)]
-    errors = [path_error(float(utility(f[0], w_u, SCEN.sense)), u_star) for _, _, f in plans]
+    # the planner node's path for each estimate, asked by request id like the demo does
+    pub = probe.publisher('planner/request', Float64MultiArray)
+    for k, (_, _, w) in enumerate(w_hats, start=1):
+        pub.publish(ma.encode_request(f'check.{k}', w, NAMES))
+    assert graph.spin_until(lambda: len(probe.got['planner/reply']) >= 10 + len(
+        learner.requests))
+    replies = {r.request_id: r for r in (ma.decode_reply(m, NAMES)
+                                         for m in probe.got['planner/reply'])}
+    errors = [path_error(float(utility(replies[f'check.{k}'].paths[0].features, w_u,
+                                       SCEN.sense)), u_star) for k in range(1, 11)]
     np.testing.assert_allclose(errors, rec['path_error'], rtol=1e-9, atol=1e-12)
+    # plan (latched) ends on the optimal path of the last estimate
+    assert graph.spin_until(lambda: probe.got['plan/features'] and ma.msg_to_matrix(
+        probe.last('plan/features'), NAMES)[0] == 'plan estimate 10')
+    np.testing.assert_array_equal(ma.msg_to_matrix(probe.last('plan/features'), NAMES)[2][0],
+                                  replies['check.10'].paths[0].features)
     np.testing.assert_allclose(learner.session.open_regret, rec['open_regret'][-1])
     assert len(learner.latencies_ms) == 9
     assert graph.spin_until(lambda: status(probe).get('state') == 'done')
@@ -206,7 +219,7 @@ def test_two_planners_serve_one_learner_first_reply_wins(graph):
     probe, learner, _ = start(graph, seed=3, run=3, planners=('planner', 'planner_2'))
     planners = [n for n in graph.nodes if isinstance(n, PlannerNode)]
     assert graph.spin_until(lambda: learner.session is not None and learner.session.done
-                            and len(probe.got['plan/features']) == 20, timeout=30)
+                            and len(probe.got['weights']) == 10, timeout=30)
     assert all(p.served == len(learner.requests) for p in planners)   # both answered all
     assert len(learner.replies) == len(learner.requests)              # one kept per id
     rec, _, _ = reference(3, 3)
