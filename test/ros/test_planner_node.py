@@ -119,7 +119,7 @@ def _bad_weights():
 
 
 @pytest.mark.parametrize('case', list(_bad_weights()))
-def test_bad_weights_are_rejected_and_change_nothing(graph, case):
+def test_bad_weights_are_rejected_and_change_nothing(graph, case, capfd):
     planner = _planner(graph)
     probe = _probe(graph)
     wpub = probe.publisher('weights', Float64MultiArray, LATCHED)
@@ -131,6 +131,8 @@ def test_bad_weights_are_rejected_and_change_nothing(graph, case):
     assert graph.spin_until(lambda: _status(probe)['event'] == 'rejected')
     status = _status(probe)
     assert status['input'] == 'weights' and status['rejected'] == 1
+    err = capfd.readouterr().err
+    assert '[WARN]' in err and 'rejected weights: ' + status['reason'] in err
     graph.spin_for(0.2)
     assert len(probe.got['plan']) == 1            # no new plan: the old one stands
     tag, _, f = ma.msg_to_matrix(probe.last('plan/features'), NAMES)

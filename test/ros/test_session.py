@@ -132,7 +132,7 @@ BAD_ANSWERS = ['C', '', 'maybe', '1:C', 'AB', '99:A', '0:B']
 
 
 @pytest.mark.parametrize('text', BAD_ANSWERS)
-def test_bad_answers_are_rejected_and_change_nothing(graph, text):
+def test_bad_answers_are_rejected_and_change_nothing(graph, text, capfd):
     probe, learner, _ = start(graph, proxy=False)
     assert graph.spin_until(lambda: learner.session is not None)
     before = (learner.session.current, learner.session.learner.log_posterior)
@@ -143,6 +143,7 @@ def test_bad_answers_are_rejected_and_change_nothing(graph, text):
     assert graph.spin_until(lambda: 'rejected' in status(probe).get('last', ''))
     st = status(probe)
     assert st['iteration'] == 0 and st['query_id'] == 1 and st['state'] == 'asking'
+    assert '[WARN]' in capfd.readouterr().err             # and a logged warning
     assert learner.session.current == before[0]
     np.testing.assert_array_equal(learner.session.learner.log_posterior, before[1])
     assert probe.got['weights'] == []
@@ -257,7 +258,7 @@ def _bad_features():
 
 
 @pytest.mark.parametrize('case', list(_bad_features()))
-def test_proxy_rejects_bad_query_features(graph, case):
+def test_proxy_rejects_bad_query_features(graph, case, capfd):
     probe = graph.add(Probe, topics=TOPICS)
     user = graph.add(UserProxyNode)
     pub = probe.publisher('query/features', Float64MultiArray, LATCHED)
@@ -266,6 +267,7 @@ def test_proxy_rejects_bad_query_features(graph, case):
     assert graph.spin_until(lambda: probe.got['user_proxy/status'] and yaml.safe_load(
         probe.last('user_proxy/status').data).get('event') == 'rejected')
     graph.spin_for(0.2)
+    assert 'rejected query/features' in capfd.readouterr().err
     assert probe.got['query/answer'] == [] and user.answered == set()
     # the answers stream was not touched: the next good query gets the core's first answer
     rec, _, _ = reference(0, 0, iterations=1)
