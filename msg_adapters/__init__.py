@@ -7,7 +7,8 @@ one-way: ``pref_learning_ros.nodes`` -> ``msg_adapters`` -> the ROS-free core.
 
 from .answers import ANSWER_GRAMMAR, parse_answer
 from .arrays import matrix_to_msg, msg_to_matrix
-from .grid import grid_info, grid_to_msg, GridInfo, map_to_world, msg_to_grid, world_to_map
+from .grid import (get_index, grid_info, grid_to_msg, GridInfo, map_to_world, msg_to_grid,
+                   world_to_map)
 from .paths import (msg_to_path, msg_to_poses, path_to_msg, quaternion_from_yaw, sec_to_stamp,
                     stamp_to_sec, yaw_from_quaternion)
 from .planning import (decode_reply, decode_request, encode_error, encode_reply,
@@ -16,7 +17,7 @@ from .query import answer_command, parse_summary, query_summary, status_line
 
 __all__ = [
     'ANSWER_GRAMMAR', 'GridInfo', 'PlanReply', 'PlanRequest', 'answer_command', 'decode_reply',
-    'decode_request', 'encode_error', 'encode_reply', 'encode_request', 'grid_info',
+    'decode_request', 'encode_error', 'encode_reply', 'encode_request', 'get_index', 'grid_info',
     'grid_to_msg', 'map_to_world', 'matrix_to_msg', 'msg_to_grid', 'msg_to_matrix',
     'msg_to_path', 'msg_to_poses', 'parse_answer', 'parse_summary', 'path_to_msg',
     'quaternion_from_yaw', 'query_summary', 'sec_to_stamp', 'stamp_to_sec', 'status_line',

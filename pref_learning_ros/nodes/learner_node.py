@@ -55,16 +55,17 @@ class LearnerNode(Node):
         self.method = choice_param(self, 'method', 'regret', METHODS, 'query selector')
         self.form = choice_param(self, 'form', 'excess', REGRET_FORMS, 'regret form')
         self.max_iterations = dp('max_iterations', 10, describe(
-            'number of answers to collect', lo=1, hi=100000, integer=True)).value
+            'number of answers to collect', lo=1, hi=100000, integer=True,
+            read_only=True)).value
         self.stop_threshold = dp('stop_threshold', 0.0, describe(
             'stop early once the open regret falls below this (0: never)', lo=0.0,
-            hi=1e9)).value
+            hi=1e9, read_only=True)).value
         self.request_block = dp('request_block', 50, describe(
             'weights per planner request while building Ω', lo=1, hi=100000,
             integer=True, read_only=True)).value
         self.request_timeout = dp('request_timeout', 2.0, describe(
             'seconds before an unanswered planner request is sent again', lo=0.05,
-            hi=600.0)).value
+            hi=600.0, read_only=True)).value
         self.planner_name = dp('planner_name', '', describe(
             "accept replies only from this planner node (fully qualified), '' for any",
             read_only=True)).value

@@ -62,7 +62,7 @@ class UserProxyNode(Node):
                                      lo=0.0, hi=1.0, read_only=True)).value
         self.answer_delay = dp('answer_delay', 0.0, describe(
             'simulated: seconds of "thinking" before each answer is published', lo=0.0,
-            hi=3600.0)).value
+            hi=3600.0, read_only=True)).value
         self.names = scen.feature_names
         self.out = output_stream if output_stream is not None else sys.stdout
         self.answered: set[int] = set()

@@ -225,6 +225,7 @@ def test_world_map_conversions_match_pycostmap2d():
     for mx in range(4):
         for my in range(3):
             assert ma.world_to_map(info, *ma.map_to_world(info, mx, my)) == (mx, my)
+            assert ma.get_index(info, mx, my) == my * 4 + mx      # PyCostmap2D.getIndex
 
 
 def test_lattice_pose_centres_fall_in_their_cells(scen):

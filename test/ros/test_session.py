@@ -378,3 +378,9 @@ def test_true_weights_parameter_sets_the_hidden_user(graph):
     w_u = true_weights(SCEN, 7, 7)
     probe, learner, user = start(graph, proxy_kw={'true_weights': w_u.tolist()})
     np.testing.assert_array_equal(user.user.weights, w_u)
+
+
+def test_parameters_are_fixed_at_start(graph):
+    learner = graph.add(LearnerNode)
+    res = learner.set_parameters([Parameter('max_iterations', value=20)])
+    assert not res[0].successful and learner.max_iterations == 10
