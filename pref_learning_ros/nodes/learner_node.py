@@ -89,6 +89,7 @@ class LearnerNode(Node):
         self._token = token
         self._sent: dict[str, float] = {}
         self.replies: dict[str, tuple[Path, ...]] = {}
+        self.reply_from: dict[str, str] = {}
         self.bank: Optional[Bank] = None
         self.session: Optional[Session] = None
         self.latencies_ms: list[float] = []
@@ -186,6 +187,7 @@ class LearnerNode(Node):
                          f'{rows.stop - rows.start} weights')
             return
         self.replies[reply.request_id] = reply.paths
+        self.reply_from[reply.request_id] = reply.planner
         if len(self.replies) == len(self.requests):
             self._start()
         else:

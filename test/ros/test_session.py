@@ -228,6 +228,13 @@ def test_two_planners_serve_one_learner_first_reply_wins(graph):
         f'{k + 1}:{a}' for k, a in enumerate(rec['answers'])]
 
 
+def test_planner_name_selects_one_of_several_planners(graph):
+    probe, learner, _ = start(graph, proxy=False, planners=('planner', 'planner_2'),
+                              learner_kw={'planner_name': '/planner_2'})
+    assert graph.spin_until(lambda: learner.session is not None, timeout=15)
+    assert set(learner.reply_from.values()) == {'/planner_2'}
+
+
 def test_history_parameter_rebuilds_the_same_state(graph):
     hist = ['1:B', '2:A', '3:B']
     probe, learner, _ = start(graph, proxy=False, learner_kw={'history': hist})
