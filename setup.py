@@ -32,7 +32,7 @@ setup(
             'planner_node = pref_learning_ros.nodes.planner_node:main',
             'learner_node = pref_learning_ros.nodes.learner_node:main',
             'user_proxy_node = pref_learning_ros.nodes.user_proxy_node:main',
-            'pref_learning_demo = pref_learning_ros.demo:main',
+            'pref_learning_demo = pref_learning_ros.nodes.demo:main',
         ],
     },
 )

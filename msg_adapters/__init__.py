@@ -1,4 +1,5 @@
-"""Pure conversions between ``pref_learning_ros`` core objects and ROS 2 messages.
+"""
+Pure conversions between ``pref_learning_ros`` core objects and ROS 2 messages.
 
 No node logic lives here: every function takes plain values (or messages) and returns messages
 (or plain values), so all of it is tested without a running ROS graph. The import graph is

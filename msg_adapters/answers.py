@@ -12,7 +12,8 @@ _ANSWER = re.compile(r'^\s*(?:(\d+)\s*(?::|\s)\s*)?([ab])\s*$', re.IGNORECASE)
 
 
 def parse_answer(text: str) -> tuple[Optional[int], int]:
-    """``(query_id or None, choice)`` with choice 0 for A and 1 for B.
+    """
+    ``(query_id or None, choice)`` with choice 0 for A and 1 for B.
 
     Raises ``ValueError`` quoting the text and the grammar when it is not an answer.
     """

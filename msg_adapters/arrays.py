@@ -1,4 +1,5 @@
-"""Weights and features <-> ``std_msgs/Float64MultiArray`` with a labelled 2-D layout.
+"""
+Weights and features <-> ``std_msgs/Float64MultiArray`` with a labelled 2-D layout.
 
 Layout (row-major, as ``std_msgs/MultiArrayLayout`` documents it)::
 
@@ -35,7 +36,8 @@ def matrix_to_msg(values: np.ndarray, names: Sequence[str], tag: str = '') -> Fl
 
 def msg_to_matrix(msg: Float64MultiArray, names: Optional[Sequence[str]] = None,
                   ) -> tuple[str, tuple[str, ...], np.ndarray]:
-    """``(tag, names, values (n, d))`` from a message built by ``matrix_to_msg``.
+    """
+    ``(tag, names, values (n, d))`` from a message built by ``matrix_to_msg``.
 
     With ``names`` given, the width must be ``len(names)`` and, if the message labels its
     columns, the labels must match. Raises ``ValueError`` saying what is wrong: a layout that

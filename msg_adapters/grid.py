@@ -1,4 +1,5 @@
-"""Grid maps <-> ``nav_msgs/OccupancyGrid`` with Nav2's cell conventions.
+"""
+Grid maps <-> ``nav_msgs/OccupancyGrid`` with Nav2's cell conventions.
 
 * ``data`` is row-major starting at cell (0, 0), the bottom-left cell: index ``my * width + mx``
   (``PyCostmap2D.getIndex``); the core's ``occupied[y, x]`` arrays have the same order.
@@ -76,7 +77,7 @@ def msg_to_grid(msg: OccupancyGrid) -> tuple[np.ndarray, GridInfo]:
 
 
 def world_to_map(info: GridInfo, wx: float, wy: float) -> Optional[tuple[int, int]]:
-    """The cell ``(mx, my)`` holding world point ``(wx, wy)``, or ``None`` outside the grid."""
+    """Return the cell ``(mx, my)`` holding point ``(wx, wy)``, or ``None`` outside the grid."""
     if wx < info.origin_x or wy < info.origin_y:
         return None
     mx = int((wx - info.origin_x) // info.resolution)
@@ -87,7 +88,7 @@ def world_to_map(info: GridInfo, wx: float, wy: float) -> Optional[tuple[int, in
 
 
 def map_to_world(info: GridInfo, mx: int, my: int) -> tuple[float, float]:
-    """The world position of the centre of cell ``(mx, my)``."""
+    """Return the world position of the centre of cell ``(mx, my)``."""
     return (info.origin_x + (mx + 0.5) * info.resolution,
             info.origin_y + (my + 0.5) * info.resolution)
 

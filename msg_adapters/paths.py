@@ -9,7 +9,6 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Quaternion
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
-
 from pref_learning_ros.model import Path
 
 
@@ -30,17 +29,18 @@ def stamp_to_sec(stamp: Time) -> float:
 
 
 def quaternion_from_yaw(yaw: float) -> Quaternion:
-    """A rotation about z by ``yaw`` radians."""
+    """Return the rotation about z by ``yaw`` radians."""
     return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
 
 
 def yaw_from_quaternion(q: Quaternion) -> float:
-    """The heading (rotation about z) of a quaternion, in (-pi, pi]."""
+    """Return the heading (rotation about z) of a quaternion, in (-pi, pi]."""
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 def path_to_msg(path: Path, stamp: Optional[Time] = None, frame_id: str = 'map') -> PathMsg:
-    """A core path as ``nav_msgs/Path``.
+    """
+    Convert a core path to ``nav_msgs/Path``.
 
     Every pose carries the header frame. Where the path has a time axis, pose ``k`` is stamped
     ``stamp + times[k]``; otherwise every pose has the header stamp.
@@ -69,7 +69,8 @@ def path_to_msg(path: Path, stamp: Optional[Time] = None, frame_id: str = 'map')
 
 
 def msg_to_poses(msg: PathMsg) -> tuple[np.ndarray, Optional[np.ndarray]]:
-    """Poses ``(n, 3)`` as ``x, y, yaw`` and the times (pose stamp minus header stamp).
+    """
+    Poses ``(n, 3)`` as ``x, y, yaw`` and the times (pose stamp minus header stamp).
 
     Times are ``None`` when every pose carries the header stamp (no time axis). Raises
     ``ValueError`` for non-finite coordinates or pose stamps earlier than the header.
@@ -92,6 +93,6 @@ def msg_to_poses(msg: PathMsg) -> tuple[np.ndarray, Optional[np.ndarray]]:
 
 
 def msg_to_path(msg: PathMsg, features: np.ndarray) -> Path:
-    """A ``nav_msgs/Path`` back as a core path; the message has no features, so pass them."""
+    """Convert a ``nav_msgs/Path`` back to a core path (pass the features: it has none)."""
     poses, times = msg_to_poses(msg)
     return Path(poses=poses, features=np.asarray(features, dtype=float), times=times)

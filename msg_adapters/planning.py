@@ -1,4 +1,5 @@
-"""The learner <-> planner protocol: "optimal paths and features for these weights".
+"""
+The learner <-> planner protocol: "optimal paths and features for these weights".
 
 Both directions are ``std_msgs/Float64MultiArray`` so that no custom message package is needed.
 Every reply names its request, so replies are matched by id, never by arrival order, and a
@@ -27,9 +28,8 @@ from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
-
 from pref_learning_ros.model import Path
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from .arrays import matrix_to_msg, msg_to_matrix
 
@@ -63,7 +63,7 @@ def encode_request(request_id: str, weights: np.ndarray,
 
 
 def decode_request(msg: Float64MultiArray, names: Sequence[str]) -> PlanRequest:
-    """Raises ``ValueError`` for a malformed request (no id, wrong width, NaN, ...)."""
+    """Unpack a request; raise ``ValueError`` if malformed (no id, wrong width, NaN, ...)."""
     tag, _, w = msg_to_matrix(msg, names)
     parts = tag.split()
     if len(parts) != 2 or parts[0] != 'request':

@@ -1,4 +1,5 @@
-"""The query summary (short YAML in ``std_msgs/String``) and the one-line status text.
+"""
+The query summary (short YAML in ``std_msgs/String``) and the one-line status text.
 
 Both are YAML so a person reads them with ``ros2 topic echo --field data`` and a program parses
 them with ``yaml.safe_load``.
@@ -14,7 +15,7 @@ import yaml
 
 
 def answer_command(topic: str = '/query/answer', answer: str = 'A') -> str:
-    """The exact shell command that answers from anywhere on the ROS graph."""
+    """Return the exact shell command that answers from anywhere on the ROS graph."""
     return f'ros2 topic pub --once {topic} std_msgs/msg/String "{{data: {answer}}}"'
 
 
@@ -48,7 +49,7 @@ def query_summary(query_id: int, iteration: int, max_iterations: int, names: Seq
 
 
 def parse_summary(msg: String) -> dict[str, Any]:
-    """The summary back as a dict; raises ``ValueError`` if it is not a summary."""
+    """Parse a summary back to a dict; raise ``ValueError`` if it is not a summary."""
     try:
         doc = yaml.safe_load(msg.data)
     except yaml.YAMLError as exc:
@@ -59,7 +60,7 @@ def parse_summary(msg: String) -> dict[str, Any]:
 
 
 def status_line(fields: Mapping[str, Any]) -> String:
-    """A one-line flow-style YAML mapping, e.g. ``{state: asking, iteration: 3, ...}``."""
+    """Format a one-line flow-style YAML mapping, e.g. ``{state: asking, iteration: 3}``."""
     clean = {k: (round(float(v), 6) if isinstance(v, (float, np.floating)) else v)
              for k, v in fields.items()}
     text = yaml.safe_dump(clean, sort_keys=False, default_flow_style=True, width=100000)

@@ -1,4 +1,5 @@
-"""A learning session on top of ``Learner``: the open query, the budget and answer checks.
+"""
+A learning session on top of ``Learner``: the open query, the budget and answer checks.
 
 ROS-free, so the learner node stays thin: it parses a message, calls ``Session.submit`` and
 publishes what comes back. The whole state follows from Ω and the answer history
@@ -17,7 +18,8 @@ class AnswerRejected(ValueError):
 
 
 class Session:
-    """Ask until ``max_iterations`` answers or the open regret falls below ``stop_threshold``.
+    """
+    Ask until ``max_iterations`` answers or the open regret falls below ``stop_threshold``.
 
     ``stop_threshold`` 0 never stops early, so a session matches ``experiment.run_once``.
     """
@@ -38,7 +40,7 @@ class Session:
     @classmethod
     def replay(cls, learner: Learner, answers: Sequence[tuple[Optional[int], int]],
                max_iterations: int, stop_threshold: float = 0.0) -> 'Session':
-        """A session with ``answers`` (``(query id or None, choice)``) applied in order."""
+        """Rebuild a session by applying ``answers`` (``(query id or None, choice)``)."""
         s = cls(learner, max_iterations, stop_threshold)
         for qid, choice in answers:
             s.submit(qid, choice)

@@ -19,8 +19,11 @@ def _cell(x: float, y: float, origin: tuple[float, float], res: float,
 
 def draw_path(cells: np.ndarray, resolution: float, origin: tuple[float, float],
               poses: np.ndarray) -> list[str]:
-    """Rows of text (top row = largest y) for ``cells[y, x]`` (0 free, >0 occupied, -1
-    unknown) with the path drawn as heading arrows, ``S`` at the start and ``G`` at the goal.
+    """
+    Draw one path on a grid as rows of text, the top row first (largest y).
+
+    ``cells[y, x]`` holds 0 free, > 0 occupied, -1 unknown; the path shows as heading arrows,
+    ``S`` at the start and ``G`` at the goal.
     """
     cells = np.asarray(cells)
     h, w = cells.shape

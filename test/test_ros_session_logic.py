@@ -1,13 +1,12 @@
 """ROS-free: the Session state machine the learner node drives, and the operator drawing."""
 
 import numpy as np
-import pytest
-
 from pref_learning_ros.experiment import build_bank, run_streams
 from pref_learning_ros.learning import Learner
 from pref_learning_ros.scenario import load_scenario
 from pref_learning_ros.session import AnswerRejected, Session
 from pref_learning_ros.terminal import draw_path, side_by_side
+import pytest
 
 SCEN = load_scenario('mobile-s')
 

@@ -26,7 +26,7 @@ VOLATILE = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
 def describe(text: str, *, lo: Optional[float] = None, hi: Optional[float] = None,
              integer: bool = False, read_only: bool = False,
              choices: Optional[Sequence[str]] = None) -> ParameterDescriptor:
-    """A ``ParameterDescriptor`` with a description and, if given, an inclusive range."""
+    """Build a ``ParameterDescriptor`` with a description and, if given, a range."""
     if choices:
         text = f"{text} (one of: {', '.join(choices)})"
     d = ParameterDescriptor(description=text, read_only=read_only)
@@ -51,7 +51,7 @@ def choice_param(node: Node, name: str, default: str, choices: Sequence[str],
 
 def run_node(factory: Callable[..., Node], args: Optional[list[str]] = None,
              **kwargs: Any) -> None:
-    """The ros2/demos main: init, spin, and on Ctrl-C or external shutdown clean up."""
+    """Run a node the ros2/demos way: init, spin, clean up on Ctrl-C or shutdown."""
     rclpy.init(args=args)
     node = None
     try:

@@ -1,4 +1,5 @@
-"""Learner node: builds Ω through the planner, then asks maximum-regret queries.
+"""
+Learner node: builds Ω through the planner, then asks maximum-regret queries.
 
 Ω is sampled exactly as ``experiment.run_once`` samples it (``run_streams(seed, run).bank``),
 its paths come from any planner node over ``planner/request`` / ``planner/reply``, and every
@@ -12,22 +13,21 @@ import time
 from typing import Any, Optional
 import uuid
 
-from nav_msgs.msg import Path as PathMsg
-import numpy as np
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray, String
-import yaml
-
 from msg_adapters import (answer_command, decode_reply, encode_request,
                           matrix_to_msg, parse_answer, path_to_msg, query_summary,
                           stamp_to_sec, status_line)
+from nav_msgs.msg import Path as PathMsg
+import numpy as np
 from pref_learning_ros.bank import Bank, REGRET_FORMS
 from pref_learning_ros.experiment import run_streams
 from pref_learning_ros.learning import Learner, METHODS, Query
 from pref_learning_ros.model import Path
 from pref_learning_ros.scenario import load_scenario
 from pref_learning_ros.session import AnswerRejected, Session
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray, String
+import yaml
 
 from .common import choice_param, describe, LATCHED, run_node, VOLATILE
 

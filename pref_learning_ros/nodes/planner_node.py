@@ -1,4 +1,5 @@
-"""Planner node: optimal paths and features for given weights, on one scenario.
+"""
+Planner node: optimal paths and features for given weights, on one scenario.
 
 Serves ``planner/request`` (many weights at once; the reply carries the request id and this
 node's name, so several planners can serve one learner) and publishes the optimal path of the
@@ -10,14 +11,13 @@ from __future__ import annotations
 
 from typing import Any, Optional
 
-from nav_msgs.msg import OccupancyGrid, Path as PathMsg
-from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray, String
-
 from msg_adapters import (decode_request, encode_error, encode_reply, grid_to_msg,
                           matrix_to_msg, msg_to_matrix, path_to_msg, status_line)
+from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 from pref_learning_ros.model import check_weights
 from pref_learning_ros.scenario import load_scenario
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, String
 
 from .common import describe, LATCHED, run_node, VOLATILE
 

@@ -1,4 +1,5 @@
-"""User-proxy node: answers queries as a simulated user or for a person at a terminal.
+"""
+User-proxy node: answers queries as a simulated user or for a person at a terminal.
 
 * ``mode: simulated``: hidden true weights (parameter ``true_weights``, or drawn from
   ``run_streams(seed, run).user`` like ``experiment.run_once``) and a core choice model; the
@@ -14,19 +15,18 @@ import sys
 import threading
 from typing import Any, Optional, TextIO
 
-from nav_msgs.msg import OccupancyGrid, Path as PathMsg
-import numpy as np
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray, String
-
 from msg_adapters import (msg_to_grid, msg_to_matrix, msg_to_poses, parse_answer,
                           parse_summary, stamp_to_sec, status_line)
+from nav_msgs.msg import OccupancyGrid, Path as PathMsg
+import numpy as np
 from pref_learning_ros.experiment import run_streams
 from pref_learning_ros.model import check_weights
 from pref_learning_ros.scenario import load_scenario
 from pref_learning_ros.terminal import side_by_side
 from pref_learning_ros.users import make_choice_model, SimulatedUser
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray, String
 
 from .common import choice_param, describe, LATCHED, run_node, VOLATILE
 
@@ -120,7 +120,7 @@ class UserProxyNode(Node):
         self._status(event='answered', answer=text)
 
     def on_features(self, msg: Float64MultiArray) -> None:
-        """A new query's features: answer it (simulated) or show it (operator)."""
+        """Answer a new query (simulated) or show it (operator)."""
         try:
             tag, _, f = msg_to_matrix(msg, self.names)
             parts = tag.split()
@@ -186,7 +186,7 @@ class UserProxyNode(Node):
             self._reject('planner/map', str(exc))
 
     def render(self) -> Optional[str]:
-        """The operator's view of the pending query, once summary and both paths agree."""
+        """Draw the pending query for the operator, once summary and both paths agree."""
         qid, doc = self._pending, self._summary
         pa, pb = self._paths['a'], self._paths['b']
         if qid is None or doc is None or doc.get('query_id') != qid or pa is None or pb is None:

@@ -1,4 +1,5 @@
-"""In-process ROS 2 fixtures: a Context per test, nodes destroyed before shutdown.
+"""
+In-process ROS 2 fixtures: a Context per test, nodes destroyed before shutdown.
 
 Every test runs on a private ``ROS_DOMAIN_ID`` with localhost-only discovery, so runs on one
 machine never hear each other. rclpy is expected to be installed (CI installs it); without it

@@ -3,14 +3,13 @@
 import math
 
 from builtin_interfaces.msg import Time
+import msg_adapters as ma
 from nav_msgs.msg import OccupancyGrid
 import numpy as np
-import pytest
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
-
-import msg_adapters as ma
 from pref_learning_ros.model import Path
 from pref_learning_ros.scenario import load_scenario
+import pytest
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 
 NAMES = ('a', 'b', 'time')

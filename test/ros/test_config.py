@@ -2,12 +2,11 @@
 
 from pathlib import Path
 
-import pytest
-import yaml
-
 from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
+import pytest
+import yaml
 
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'

@@ -1,18 +1,17 @@
 """The planner node answers requests with exactly the core's paths, and rejects bad input."""
 
+import msg_adapters as ma
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
+from pref_learning_ros.nodes.common import LATCHED
+from pref_learning_ros.nodes.planner_node import PlannerNode
+from pref_learning_ros.scenario import load_scenario
 from probe import Probe
 import pytest
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
 import yaml
-
-import msg_adapters as ma
-from pref_learning_ros.nodes.common import LATCHED
-from pref_learning_ros.nodes.planner_node import PlannerNode
-from pref_learning_ros.scenario import load_scenario
 
 
 SCEN = load_scenario('mobile-s')

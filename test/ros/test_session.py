@@ -3,16 +3,9 @@
 import io
 import os
 
+import msg_adapters as ma
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
-from probe import Probe
-import pytest
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray, String
-import yaml
-
-import msg_adapters as ma
 from pref_learning_ros.experiment import (build_bank, run_once, run_streams,
                                           SimulationConfig, true_weights)
 from pref_learning_ros.learning import Learner
@@ -23,6 +16,12 @@ from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
 from pref_learning_ros.scenario import load_scenario
+from probe import Probe
+import pytest
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray, String
+import yaml
 
 SCEN = load_scenario('mobile-s')
 NAMES = SCEN.feature_names
@@ -59,7 +58,7 @@ def status(probe):
 
 
 def reference(seed, run, iterations=10):
-    """The core run and the optimum utility it measures path error against."""
+    """Return the core run, the true weights and the optimum that path error uses."""
     rec = run_once(SCEN, SimulationConfig(seed=seed, iterations=iterations), run)
     pair = run % 3
     w_u = true_weights(SCEN, seed, run)

@@ -1,6 +1,7 @@
-"""The Quick start demo: three ROS 2 nodes as separate processes, a simulated user on Mobile-S.
+"""
+The Quick start demo: three ROS 2 nodes as separate processes, a simulated user on Mobile-S.
 
-``python -m pref_learning_ros.demo`` starts the planner, learner and user-proxy nodes as
+``python -m pref_learning_ros.nodes.demo`` starts the planner, learner and user-proxy nodes as
 processes on a private ``ROS_DOMAIN_ID`` with localhost discovery, runs a 10-query session,
 prints each query (what differs between A and B), the answer and the path error after it, and
 the median time from an answer arriving at the learner to the next query being published. It
@@ -30,7 +31,7 @@ def _env(domain_id: int, with_source: bool = True) -> dict[str, str]:
     env['ROS_DOMAIN_ID'] = str(domain_id)
     env['PYTHONUNBUFFERED'] = '1'
     if with_source:             # the nodes import this very source tree
-        here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         env['PYTHONPATH'] = os.pathsep.join(p for p in (here, env.get('PYTHONPATH')) if p)
     return env
 
@@ -50,7 +51,8 @@ def _spawn(node: str, params: dict[str, Any], env: dict[str, str], log_level: st
 
 def _stop(procs: list[subprocess.Popen], timeout: float = 10.0,
           signalled: bool = False) -> list[Optional[int]]:
-    """SIGINT every node (they shut down cleanly), then wait; kill only what hangs.
+    """
+    SIGINT every node (they shut down cleanly), then wait; kill only what hangs.
 
     After a Ctrl-C the nodes (same process group) already have their SIGINT: give them a
     moment before sending one of our own.
@@ -80,7 +82,8 @@ def _differs(doc: dict[str, Any]) -> str:
 
 
 def main(argv: Optional[list[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog='python -m pref_learning_ros.demo', description=__doc__,
+    ap = argparse.ArgumentParser(prog='python -m pref_learning_ros.nodes.demo',
+                                 description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--scenario', default='mobile-s')
     ap.add_argument('--seed', type=int, default=0)
@@ -132,7 +135,8 @@ def main(argv: Optional[list[str]] = None) -> int:
                             'status': None, 'printed': 0}
 
     def show(final: bool = False) -> None:
-        """Print query k, its answer and the path error after it, strictly in order.
+        """
+        Print query k, its answer and the path error after it, strictly in order.
 
         State topics are latched with depth 1, so a sample can be superseded before this
         monitor reads it; at the end, whatever was not seen is printed as such.
