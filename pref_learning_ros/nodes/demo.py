@@ -253,8 +253,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     median = st.get('answer_to_query_ms_median')
     if median is not None:
         print(f'[demo] median time from an answer arriving to the next query published: '
-              f'{median:.2f} ms (learner-side, {st.get("iteration", 0) - 1} answers, '
-              f'|Omega|={scen.bank_size})')
+              f'{median:.2f} ms (measured by the learner from the middleware reception time of '
+              f'each answer; {st.get("iteration", 0) - 1} answers, |Omega|={scen.bank_size})')
     rec = run_once(scen, SimulationConfig(seed=args.seed, iterations=args.iterations),
                    args.run)
     want = [f'{k + 1}:{a}' for k, a in enumerate(rec['answers'])]

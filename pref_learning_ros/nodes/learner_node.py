@@ -224,12 +224,12 @@ class LearnerNode(Node):
             q.id, self.session.iteration, self.max_iterations, self.names, pa.features,
             pb.features, answer_topic=self.answer_sub.topic_name, stamp=stamp_to_sec(stamp)))
 
-    def _after_answer(self, t0: Optional[float] = None) -> None:
+    def _after_answer(self, t0: Optional[int] = None) -> None:
         s = self.session
         if s.current is not None:
             self._publish_query(s.current)
             if t0 is not None:
-                self.latencies_ms.append(1e3 * (time.perf_counter() - t0))
+                self.latencies_ms.append(1e-6 * (time.time_ns() - t0))
         else:
             done = {'query_id': None, 'state': 'done', 'reason': s.reason,
                     'iterations': s.iteration}
@@ -240,8 +240,9 @@ class LearnerNode(Node):
                                                    f'estimate {s.iteration}'))
         self._status()
 
-    def on_answer(self, msg: String) -> None:
-        t0 = time.perf_counter()
+    def on_answer(self, msg: String, info: dict) -> None:
+        # latency clock starts when the middleware received the answer (system time, ns)
+        t0 = int(info.get('received_timestamp') or 0) or time.time_ns()
         try:
             qid, choice = parse_answer(msg.data)
         except ValueError as exc:
