@@ -19,7 +19,10 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(40 + os.getpid() % 20))
 DOMAIN_ID = int(os.environ['ROS_DOMAIN_ID'])
 
-rclpy = pytest.importorskip('rclpy')
+if os.environ.get('CI'):
+    import rclpy  # CI installs the ROS wheels: a broken install must fail, not skip
+else:
+    rclpy = pytest.importorskip('rclpy')
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
 
