@@ -277,108 +277,117 @@ class DriverEnv:
 
         ``weights`` is one (d,) vector or one row per control vector (N, d).
         """
-        c = check_controls(controls)
+        return self._reward_and_grad(check_controls(controls), weights)
+
+    def _reward_and_grad(self, c: np.ndarray, weights: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """``reward_and_grad`` for controls already checked (the optimiser's inner loop)."""
         w = np.broadcast_to(np.asarray(weights, dtype=float), (c.shape[0], self.dim))
         ro = rollout(c, self.robot_x0)
-        phi, adj = self._features(ro, grad=True)
-        g = [sum(w[:, k:k + 1] * a[j] for k, a in enumerate(adj)) for j in range(4)]
-        return np.einsum('nd,nd->n', phi, w), _backprop(ro, *g)
+        phi, adj = self._features(ro, coef=w)
+        return np.einsum('nd,nd->n', phi, w), _backprop(ro, *adj)
 
     def jacobian(self, controls: np.ndarray) -> np.ndarray:
         """``∂φ/∂controls`` for a batch, (N, d, 10)."""
         c = check_controls(controls)
         ro = rollout(c, self.robot_x0)
-        _, adj = self._features(ro, grad=True)
-        return np.stack([_backprop(ro, *a) for a in adj], axis=1)
+        out = np.empty((c.shape[0], self.dim, N_CONTROLS))
+        for k in range(self.dim):
+            coef = np.zeros((c.shape[0], self.dim))
+            coef[:, k] = 1.0
+            out[:, k] = _backprop(ro, *self._features(ro, coef=coef)[1])
+        return out
 
     # -- features ------------------------------------------------------------------------------
 
-    def _features(self, ro: Rollout, grad: bool = False
-                  ) -> tuple[np.ndarray, Optional[list[tuple[np.ndarray, ...]]]]:
-        """Features (N, d) and, with ``grad``, per feature the adjoints (gx, gy, gth, gv)."""
+    def _features(self, ro: Rollout, coef: Optional[np.ndarray] = None
+                  ) -> tuple[np.ndarray, Optional[list[np.ndarray]]]:
+        """Features (N, d); with ``coef`` (N, d) also the adjoints of ``Σ_k coef_k φ_k``.
+
+        The adjoints are w.r.t. the recorded states: a list ``[gx, gy, gth, gv]`` of (N, 50).
+        """
         x, y, th, v = ro.x[:, 1:], ro.y[:, 1:], ro.th[:, 1:], ro.v[:, 1:]
         n = x.shape[0]
         hx, hy = self.human[:, 0], self.human[:, 1]
-        cache: dict = {}
+        d2_cache: dict = {}
         phi = np.empty((n, self.dim))
-        adj: list[tuple[np.ndarray, ...]] = []
+        grad = coef is not None
+        a = [np.zeros((n, STEPS)) for _ in range(4)] if grad else []
         rows = np.arange(n)
+        inv_t = 1.0 / STEPS
 
-        def zeros() -> list[np.ndarray]:
-            return [np.zeros((n, STEPS)) for _ in range(4)]
+        def d2(src: int) -> np.ndarray:
+            if src not in d2_cache:
+                q = x if src == 0 else th
+                d2_cache[src] = (q[:, 2:] - 2.0 * q[:, 1:-1] + q[:, :-2]) / DT ** 2
+            return d2_cache[src]
 
-        def d2(a: np.ndarray) -> np.ndarray:
-            return (a[:, 2:] - 2.0 * a[:, 1:-1] + a[:, :-2]) / DT ** 2
-
-        def d2_adjoint(coef: np.ndarray) -> np.ndarray:
-            """Adjoint of a (N, 48) weighting of second differences onto (N, 50)."""
-            g = np.zeros((n, STEPS))
-            g[:, 2:] += coef
-            g[:, 1:-1] -= 2.0 * coef
-            g[:, :-2] += coef
-            return g / DT ** 2
+        def add_d2(src: int, c2: np.ndarray) -> None:
+            """Add the adjoint of a (N, 48) weighting of second differences."""
+            c2 = c2 / DT ** 2
+            a[src][:, 2:] += c2
+            a[src][:, 1:-1] -= 2.0 * c2
+            a[src][:, :-2] += c2
 
         for k, name in enumerate(self.feature_names):
-            a = zeros() if grad else None
+            ck = coef[:, k:k + 1] / self.scale[k] if grad else None
             if name == 'lane':
                 lanes = np.array(LANES)
                 sq = (x[:, :, None] - lanes) ** 2
                 idx = np.argmin(sq, axis=2)
                 m = np.take_along_axis(sq, idx[:, :, None], axis=2)[:, :, 0]
                 e = np.exp(-30.0 * m)
-                val = e.mean(axis=1)
+                val = e.sum(axis=1) * inv_t
                 if grad:
-                    a[0] = e * (-60.0) * (x - lanes[idx]) / STEPS
+                    a[0] += ck * (-60.0 * inv_t) * e * (x - lanes[idx])
             elif name == 'speed':
-                val = ((v - 1.0) ** 2).mean(axis=1)
+                val = ((v - 1.0) ** 2).sum(axis=1) * inv_t
                 if grad:
-                    a[3] = 2.0 * (v - 1.0) / STEPS
+                    a[3] += ck * (2.0 * inv_t) * (v - 1.0)
             elif name == 'heading':
-                val = np.sin(th).mean(axis=1)
+                val = np.sin(th).sum(axis=1) * inv_t
                 if grad:
-                    a[2] = np.cos(th) / STEPS
+                    a[2] += ck * inv_t * np.cos(th)
             elif name == 'collision':
                 dx, dy = x - hx, y - hy
                 e = np.exp(-(7.0 * dx ** 2 + 3.0 * dy ** 2))
-                val = e.mean(axis=1)
+                val = e.sum(axis=1) * inv_t
                 if grad:
-                    a[0] = -14.0 * dx * e / STEPS
-                    a[1] = -6.0 * dy * e / STEPS
+                    ce = ck * inv_t * e
+                    a[0] -= 14.0 * dx * ce
+                    a[1] -= 6.0 * dy * ce
             elif name == 'dist_road':
                 val = y[:, -1] - y[:, 0]
                 if grad:
-                    a[1][:, -1] = 1.0
-                    a[1][:, 0] = -1.0
+                    a[1][:, -1] += ck[:, 0]
+                    a[1][:, 0] -= ck[:, 0]
             elif name == 'lat_move':
                 dx = np.diff(x, axis=1)
                 val = np.abs(dx).sum(axis=1)
                 if grad:
-                    s = np.sign(dx)
+                    s = ck * np.sign(dx)
                     a[0][:, 1:] += s
                     a[0][:, :-1] -= s
             elif name in ('sum_lat_acc', 'max_lat_acc', 'sum_ang_acc', 'max_ang_acc'):
                 src = 0 if 'lat' in name else 2
-                key = ('d2', src)
-                if key not in cache:
-                    cache[key] = d2(x if src == 0 else th)
-                acc = cache[key]
+                acc = d2(src)
                 mag = np.abs(acc)
                 if name.startswith('sum'):
                     val = mag.sum(axis=1)
                     if grad:
-                        a[src] = d2_adjoint(np.sign(acc))
+                        add_d2(src, ck * np.sign(acc))
                 else:
                     idx = np.argmax(mag, axis=1)
                     val = mag[rows, idx]
                     if grad:
-                        coef = np.zeros_like(acc)
-                        coef[rows, idx] = np.sign(acc[rows, idx])
-                        a[src] = d2_adjoint(coef)
+                        c2 = np.zeros_like(acc)
+                        c2[rows, idx] = ck[:, 0] * np.sign(acc[rows, idx])
+                        add_d2(src, c2)
             elif name == 'min_speed':
                 idx = np.argmin(v, axis=1)
                 val = v[rows, idx]
                 if grad:
-                    a[3][rows, idx] = 1.0
+                    a[3][rows, idx] += ck[:, 0]
             elif name == 'min_dist':
                 dx, dy = x - hx, y - hy
                 dist = np.sqrt(dx ** 2 + dy ** 2)
@@ -386,14 +395,12 @@ class DriverEnv:
                 val = dist[rows, idx]
                 if grad:
                     safe = np.maximum(val, 1e-300)
-                    a[0][rows, idx] = dx[rows, idx] / safe
-                    a[1][rows, idx] = dy[rows, idx] / safe
+                    a[0][rows, idx] += ck[:, 0] * dx[rows, idx] / safe
+                    a[1][rows, idx] += ck[:, 0] * dy[rows, idx] / safe
             else:  # pragma: no cover - names are checked in __init__
                 raise ValueError(name)
             phi[:, k] = val / self.scale[k]
-            if grad:
-                adj.append(tuple(g / self.scale[k] for g in a))
-        return phi, (adj if grad else None)
+        return phi, (a if grad else None)
 
 
 def random_controls(rng: np.random.Generator, n: int) -> np.ndarray:
