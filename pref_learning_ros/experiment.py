@@ -70,7 +70,10 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
     p = cfg.p if cfg.p is not None else scenario.p
 
     w_u = scenario.weight_space.sample(st.user, 1)[0]
-    bank = build_bank(scenario, pair, scenario.weight_space.sample(st.bank, n_bank))
+    if hasattr(scenario, 'run_bank'):    # Driver: a random subset of a cached global bank
+        bank = scenario.run_bank(pair, st.bank, n_bank)
+    else:
+        bank = build_bank(scenario, pair, scenario.weight_space.sample(st.bank, n_bank))
     u_bank = utility(bank.features, w_u, sense)
     u_star = max(planner.optimal_path(w_u).utility(w_u, sense), float(u_bank.max()))
     u_min = float(u_bank.min())
@@ -134,6 +137,8 @@ def simulate(scenario: Scenario, cfg: SimulationConfig, jobs: int = 1,
     """Run ``cfg.runs`` runs (in ``jobs`` processes) and return the JSON-ready result."""
     if cfg.runs < 1 or cfg.iterations < 1:
         raise ValueError('runs and iterations must be >= 1')
+    if hasattr(scenario, 'prepare'):     # Driver: build the cached banks once, not per worker
+        scenario.prepare(jobs=jobs)
     if jobs > 1 and cfg.runs > 1 and scenario.source != '<dict>':
         import multiprocessing as mp
         with mp.get_context('spawn').Pool(jobs) as pool:

@@ -195,8 +195,12 @@ def scenario_from_dict(data: Any, source: str = '<dict>') -> Scenario:
         raise ScenarioError(f'{src}: a scenario file must hold a mapping at the top level')
     name = str(_need(data, 'name', src))
     env = data.get('environment', 'lattice')
+    if env == 'driver':  # the Driver / Extended Driver environments live in driver_scenario
+        from .driver_scenario import driver_scenario_from_dict
+        return driver_scenario_from_dict(data, source=src)
     if env != 'lattice':
-        raise ScenarioError(f'{src}: environment {env!r} is not supported (known: lattice)')
+        raise ScenarioError(f'{src}: environment {env!r} is not supported (known: lattice, '
+                            'driver)')
     try:
         sense = Sense.parse(data.get('sense', 'cost'))
     except ValueError as exc:

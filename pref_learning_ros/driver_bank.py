@@ -1,0 +1,234 @@
+"""Driver banks on disk: the random-trajectory pool and the global Ω, built once and cached.
+
+Two files per scenario, both ``.npz`` under ``cache_dir()`` (``$PREF_LEARNING_CACHE``, default
+``~/.cache/pref_learning_ros``):
+
+* the **pool**: ``pool_size`` trajectories with uniform random controls (the look-up table of
+  spec §7.1.5 and the Entropy baseline's pre-samples), with their features;
+* the **bank**: ``n_weights`` weights from the scenario's weight space with their optimal
+  trajectories (``DriverPlanner`` with the pool as look-up table).
+
+Each file is named and keyed by a SHA-256 of everything that changes its content: the
+environment (features, start states, normalisation), the sizes, the seed, the planner settings,
+the pool it used, and ``CODE_VERSION``. On load the stored key and a checksum of every array are
+verified; a corrupt, truncated, stale or foreign file is reported, deleted and rebuilt, never
+used. Writes are atomic (temporary file, then rename).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+from pathlib import Path as FsPath
+import tempfile
+from typing import Any, Callable, Optional
+
+import numpy as np
+
+from .driver import DriverEnv, random_controls
+from .driver_planner import DriverPlanner, Pool
+from .model import WeightSpace
+
+log = logging.getLogger(__name__)
+
+# Bump whenever the simulator, the features or the optimiser change what a file would hold.
+CODE_VERSION = 'driver-bank-1'
+CACHE_ENV = 'PREF_LEARNING_CACHE'
+
+
+class StaleCacheError(RuntimeError):
+    """A cache file that cannot be used: unreadable, corrupt, or built for other settings."""
+
+
+def cache_dir() -> FsPath:
+    """The cache folder: ``$PREF_LEARNING_CACHE`` or ``~/.cache/pref_learning_ros``."""
+    env = os.environ.get(CACHE_ENV)
+    return FsPath(env).expanduser() if env else FsPath.home() / '.cache' / 'pref_learning_ros'
+
+
+def content_key(settings: dict[str, Any]) -> str:
+    """SHA-256 of the canonical JSON of ``settings`` plus ``CODE_VERSION``."""
+    text = json.dumps({'code_version': CODE_VERSION, **settings}, sort_keys=True,
+                      separators=(',', ':'), default=float)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _checksum(arrays: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f'{name}:{a.dtype.str}:{a.shape}'.encode())
+        h.update(memoryview(a).cast('B'))
+    return h.hexdigest()
+
+
+def save_arrays(path: FsPath, key: str, settings: dict[str, Any],
+                arrays: dict[str, np.ndarray]) -> None:
+    """Write ``arrays`` with their key, settings and checksum, atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    meta = json.dumps({'key': key, 'settings': settings, 'checksum': _checksum(arrays),
+                       'code_version': CODE_VERSION}, sort_keys=True, default=float)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + '.', suffix='.tmp')
+    try:
+        with os.fdopen(fd, 'wb') as fh:
+            np.savez(fh, __meta__=np.array(meta), **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def load_arrays(path: FsPath, key: str, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Read and verify a cache file; raise ``StaleCacheError`` if it cannot be trusted."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data['__meta__']))
+            arrays = {n: data[n] for n in names}
+    except FileNotFoundError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - zip, npy, JSON or key errors: all mean corrupt
+        raise StaleCacheError(f'{path}: unreadable or corrupt ({type(exc).__name__}: {exc})'
+                              ) from None
+    if meta.get('key') != key:
+        raise StaleCacheError(f'{path}: built for other settings (key {meta.get("key")!r})')
+    if meta.get('checksum') != _checksum(arrays):
+        raise StaleCacheError(f'{path}: checksum mismatch (the file is corrupt)')
+    return arrays
+
+
+def cached(path: FsPath, key: str, settings: dict[str, Any], names: tuple[str, ...],
+           build: Callable[[], dict[str, np.ndarray]], rebuild: bool = False
+           ) -> dict[str, np.ndarray]:
+    """Load ``path`` if it is valid for ``key``; otherwise build, save and return the arrays."""
+    if not rebuild:
+        try:
+            return load_arrays(path, key, names)
+        except FileNotFoundError:
+            pass
+        except StaleCacheError as exc:
+            log.warning('%s; rebuilding', exc)
+            path.unlink(missing_ok=True)
+    arrays = build()
+    save_arrays(path, key, settings, arrays)
+    return arrays
+
+
+# -- the random pool -----------------------------------------------------------------------
+
+
+def pool_settings(env: DriverEnv, size: int, seed: int) -> dict[str, Any]:
+    return {'kind': 'driver-pool', 'env': env.settings(), 'size': int(size), 'seed': int(seed)}
+
+
+def build_pool(env: DriverEnv, size: int, seed: int, chunk: int = 100_000) -> Pool:
+    """``size`` uniform random control vectors (seeded) and their features."""
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x9001]))
+    controls = random_controls(rng, int(size))
+    feats = np.empty((controls.shape[0], env.dim))
+    for lo in range(0, controls.shape[0], chunk):
+        feats[lo:lo + chunk] = env.features(controls[lo:lo + chunk])
+    return Pool(controls, feats)
+
+
+def load_pool(env: DriverEnv, size: int, seed: int, directory: Optional[FsPath] = None,
+              name: str = 'driver', rebuild: bool = False) -> Pool:
+    """The cached pool for these settings (built and saved if missing or invalid)."""
+    settings = pool_settings(env, size, seed)
+    key = content_key(settings)
+    path = (directory or cache_dir()) / f'{name}-pool-{key[:16]}.npz'
+    arr = cached(path, key, settings, ('controls', 'features'),
+                 lambda: vars(build_pool(env, size, seed)), rebuild)
+    return Pool(arr['controls'], arr['features'])
+
+
+# -- the global bank of optimal trajectories ---------------------------------------------------
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(planner: DriverPlanner) -> None:
+    _WORKER['planner'] = planner
+
+
+def _solve(w: np.ndarray) -> tuple[np.ndarray, float]:
+    return _WORKER['planner'].optimal_controls(w)
+
+
+def solve_all(planner: DriverPlanner, weights: np.ndarray, jobs: int = 1,
+              progress: bool = False, desc: str = 'bank') -> tuple[np.ndarray, np.ndarray]:
+    """Optimal controls (N, 10) and rewards (N,) for every weight, over ``jobs`` processes.
+
+    Each weight's answer depends only on the weight and the planner (its starts are seeded by
+    the weight), so the result does not depend on ``jobs``.
+    """
+    weights = np.atleast_2d(weights)
+    n = weights.shape[0]
+    bar = _bar(n, desc) if progress else None
+    out: list[tuple[np.ndarray, float]] = []
+    try:
+        if jobs > 1 and n > 1:
+            import multiprocessing as mp
+            ctx = mp.get_context('fork' if 'fork' in mp.get_all_start_methods() else 'spawn')
+            with ctx.Pool(jobs, initializer=_init_worker, initargs=(planner,)) as pool:
+                for res in pool.imap(_solve, list(weights), chunksize=4):
+                    out.append(res)
+                    if bar:
+                        bar.update(1)
+        else:
+            for w in weights:
+                out.append(planner.optimal_controls(w))
+                if bar:
+                    bar.update(1)
+    finally:
+        if bar:
+            bar.close()
+    return np.array([c for c, _ in out]), np.array([r for _, r in out])
+
+
+def _bar(total: int, desc: str):
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, desc=desc, unit='weight', dynamic_ncols=True)
+
+
+def bank_settings(env: DriverEnv, planner: DriverPlanner, space: WeightSpace, n_weights: int,
+                  seed: int, pool_key: Optional[str]) -> dict[str, Any]:
+    return {'kind': 'driver-bank', 'env': env.settings(), 'planner': planner.settings(),
+            'weights': {'kind': space.kind, 'dim': space.dim,
+                        'lower': None if space.lower is None else space.lower.tolist(),
+                        'upper': None if space.upper is None else space.upper.tolist()},
+            'n_weights': int(n_weights), 'seed': int(seed), 'pool': pool_key}
+
+
+def bank_weights(space: WeightSpace, n_weights: int, seed: int) -> np.ndarray:
+    """The global bank's weights: ``n_weights`` draws from ``space`` (seeded)."""
+    return space.sample(np.random.default_rng(np.random.SeedSequence([int(seed), 0xBA2C])),
+                        int(n_weights))
+
+
+def load_bank(planner: DriverPlanner, space: WeightSpace, n_weights: int, seed: int,
+              pool_key: Optional[str], directory: Optional[FsPath] = None,
+              name: str = 'driver', jobs: int = 1, progress: bool = False,
+              rebuild: bool = False) -> dict[str, np.ndarray]:
+    """The cached global bank: ``weights`` (N, d), ``controls`` (N, 10), ``features`` (N, d)."""
+    settings = bank_settings(planner.env, planner, space, n_weights, seed, pool_key)
+    key = content_key(settings)
+    path = (directory or cache_dir()) / f'{name}-bank-{key[:16]}.npz'
+
+    def build() -> dict[str, np.ndarray]:
+        w = bank_weights(space, n_weights, seed)
+        controls, _ = solve_all(planner, w, jobs=jobs, progress=progress,
+                                desc=f'{name} bank')
+        return {'weights': w, 'controls': controls,
+                'features': planner.env.features(controls)}
+
+    return cached(path, key, settings, ('weights', 'controls', 'features'), build, rebuild)
+
+
+def pool_key_of(env: DriverEnv, size: int, seed: int) -> str:
+    return content_key(pool_settings(env, size, seed))

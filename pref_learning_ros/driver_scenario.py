@@ -1,0 +1,292 @@
+"""Driver scenarios (``environment: driver``): the schema, the scenario object, bank building.
+
+A Driver scenario file looks like ``config/scenarios/driver.yaml``::
+
+    name: driver
+    environment: driver
+    sense: reward
+    driver:
+      features: driver            # a named set (driver, extended-10, extended-12) or a list
+      human_x0: [0.17, 0.0, 1.5707963267948966, 0.41]
+    planner: {starts: 64, pool_starts: 8, screen_iters: 100, polish: 3, seed: 0}
+    pool: {size: 1000000, seed: 0}
+    weights: {distribution: sphere}
+    learning: {bank_size: 200, global_bank: 1000, bank_seed: 0, p: 0.85}
+
+``learning.global_bank`` weights get optimal trajectories once (cached on disk, see
+``driver_bank``); each run of the experiment draws its Ω as a random ``bank_size``-subset
+(spec §6 "Ω per run", a recorded deviation from the paper, which sampled Ω inside each run).
+The normalisation constants are always the frozen training ones of ``driver.NORMALISATION``,
+also in the generalisation test scenarios that move the human car (spec §8).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass, field
+import sys
+from typing import Any, Mapping, Optional, Sequence
+
+import numpy as np
+
+from .bank import Bank
+from .driver import ALL_FEATURES, DriverEnv, feature_set, HUMAN_X0, ROBOT_X0
+from .driver_bank import load_bank, load_pool, pool_key_of
+from .driver_planner import DriverPlanner, Pool
+from .model import Sense, WeightSpace
+
+PLANNER_KEYS = ('starts', 'pool_starts', 'screen_iters', 'polish', 'seed', 'maxiter', 'ftol',
+                'gtol', 'step')
+
+
+def _error(msg: str) -> Exception:
+    from .scenario import ScenarioError
+    return ScenarioError(msg)
+
+
+@dataclass
+class DriverScenario:
+    """A checked Driver scenario; duck-types ``scenario.Scenario`` for the experiment code."""
+
+    name: str
+    env: DriverEnv
+    weight_space: WeightSpace
+    planner_settings: dict[str, Any]
+    pool_size: int = 1_000_000
+    pool_seed: int = 0
+    bank_size: int = 200
+    global_bank_size: int = 1000
+    bank_seed: int = 0
+    p: float = 0.85
+    description: str = ''
+    source: str = '<dict>'
+    sense: Sense = Sense.REWARD
+    start_goal_pairs: tuple = ('default',)      # one situation; keeps run_once's r mod n valid
+    _pool: Optional[Pool] = field(default=None, repr=False)
+    _planner: Optional[DriverPlanner] = field(default=None, repr=False)
+    _bank: Optional[dict] = field(default=None, repr=False)
+
+    @property
+    def dim(self) -> int:
+        return self.env.dim
+
+    @property
+    def feature_names(self) -> tuple[str, ...]:
+        return self.env.feature_names
+
+    @property
+    def human_poses(self) -> np.ndarray:
+        """The human car's (50, 3) track x, y, heading at t = 1..50."""
+        return self.env.human[:, :3].copy()
+
+    def pool(self, rebuild: bool = False) -> Pool:
+        """The random-trajectory look-up pool (cached on disk)."""
+        if self._pool is None or rebuild:
+            self._pool = (load_pool(self.env, self.pool_size, self.pool_seed, name=self.name,
+                                    rebuild=rebuild) if self.pool_size > 0 else None)
+            self._planner = None
+        return self._pool
+
+    def planner(self, pair: int = 0) -> DriverPlanner:
+        """The optimal-trajectory planner, with the pool as look-up table (built once)."""
+        if pair not in (0, -1):
+            raise _error(f'{self.name}: Driver scenarios have one situation (pair 0), got '
+                         f'{pair}')
+        if self._planner is None:
+            self._planner = DriverPlanner(self.env, self.pool(), **self.planner_settings)
+        return self._planner
+
+    def global_bank(self, jobs: int = 1, progress: bool = False, rebuild: bool = False
+                    ) -> dict[str, np.ndarray]:
+        """The cached global bank: weights, optimal controls and their features."""
+        if self._bank is None or rebuild:
+            pool_key = (pool_key_of(self.env, self.pool_size, self.pool_seed)
+                        if self.pool_size > 0 else None)
+            self._bank = load_bank(self.planner(), self.weight_space, self.global_bank_size,
+                                   self.bank_seed, pool_key, name=self.name, jobs=jobs,
+                                   progress=progress, rebuild=rebuild)
+        return self._bank
+
+    def prepare(self, jobs: int = 1, progress: bool = False) -> None:
+        """Build (or load) the pool and the global bank before any run needs them."""
+        self.global_bank(jobs=jobs, progress=progress)
+
+    def run_bank(self, pair: int, rng: np.random.Generator, n: int) -> Bank:
+        """Ω for one run: a random ``n``-subset of the global bank (look-up step applied)."""
+        gb = self.global_bank()
+        total = gb['weights'].shape[0]
+        if n > total:
+            raise _error(f'{self.name}: a run needs {n} bank weights but the global bank has '
+                         f'{total}; raise learning.global_bank')
+        idx = np.sort(rng.choice(total, size=n, replace=False))
+        paths = self.planner(pair).paths_of(gb['controls'][idx], gb['features'][idx])
+        return Bank.build(gb['weights'][idx], paths, self.sense)
+
+
+def _number_list(value: Any, n: int, where: str) -> list[float]:
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise _error(f'{where}: expected a list of {n} numbers, got {value!r}')
+    try:
+        out = [float(v) for v in value]
+    except (TypeError, ValueError):
+        raise _error(f'{where}: expected numbers, got {value!r}') from None
+    if not np.all(np.isfinite(out)):
+        raise _error(f'{where}: numbers must be finite, got {value!r}')
+    return out
+
+
+def _int(value: Any, where: str, low: int) -> int:
+    try:
+        v = int(value)
+    except (TypeError, ValueError):
+        raise _error(f'{where}: expected an integer, got {value!r}') from None
+    if v != value or v < low:
+        raise _error(f'{where}: expected an integer >= {low}, got {value!r}')
+    return v
+
+
+def driver_scenario_from_dict(data: Mapping[str, Any], source: str = '<dict>'
+                              ) -> DriverScenario:
+    """Check a parsed ``environment: driver`` mapping and build the scenario."""
+    src = source
+    name = str(data.get('name', ''))
+    if not name:
+        raise _error(f"{src}: missing key 'name'")
+    known_top = {'name', 'description', 'environment', 'sense', 'driver', 'planner', 'pool',
+                 'weights', 'learning'}
+    extra = sorted(set(data) - known_top)
+    if extra:
+        raise _error(f'{src}: unknown key(s) {extra} for a Driver scenario')
+    try:
+        sense = Sense.parse(data.get('sense', 'reward'))
+    except ValueError as exc:
+        raise _error(f'{src}: {exc}') from None
+    if sense is not Sense.REWARD:
+        raise _error(f'{src}: Driver scenarios are reward tasks (sense: reward)')
+
+    drv = data.get('driver', {}) or {}
+    if not isinstance(drv, Mapping):
+        raise _error(f'{src}: driver must be a mapping')
+    extra = sorted(set(drv) - {'features', 'human_x0', 'robot_x0'})
+    if extra:
+        raise _error(f'{src}: unknown key(s) {extra} under driver')
+    feats_raw = drv.get('features', 'driver')
+    if isinstance(feats_raw, str):
+        try:
+            feats: Sequence[str] = feature_set(feats_raw)
+        except ValueError as exc:
+            raise _error(f'{src}: driver.features: {exc}') from None
+    elif isinstance(feats_raw, list) and all(isinstance(f, str) for f in feats_raw):
+        unknown = [f for f in feats_raw if f not in ALL_FEATURES]
+        if unknown:
+            raise _error(f'{src}: driver.features: unknown feature name(s) {unknown}; known: '
+                         f"{', '.join(ALL_FEATURES)}")
+        feats = feats_raw
+    else:
+        raise _error(f'{src}: driver.features must be a feature-set name or a list of names')
+    human = _number_list(drv.get('human_x0', list(HUMAN_X0)), 4, f'{src}: driver.human_x0')
+    robot = _number_list(drv.get('robot_x0', list(ROBOT_X0)), 4, f'{src}: driver.robot_x0')
+    try:
+        env = DriverEnv(feats, human_x0=human, robot_x0=robot)
+    except ValueError as exc:
+        raise _error(f'{src}: driver: {exc}') from None
+
+    pl = data.get('planner', {}) or {}
+    extra = sorted(set(pl) - set(PLANNER_KEYS))
+    if extra:
+        raise _error(f'{src}: unknown key(s) {extra} under planner; known: {PLANNER_KEYS}')
+    try:
+        DriverPlanner(env, None, **{**pl, 'starts': max(1, int(pl.get('starts', 64)))})
+    except (TypeError, ValueError) as exc:
+        raise _error(f'{src}: planner: {exc}') from None
+
+    pool = data.get('pool', {}) or {}
+    pool_size = _int(pool.get('size', 1_000_000), f'{src}: pool.size', 0)
+    pool_seed = _int(pool.get('seed', 0), f'{src}: pool.seed', 0)
+    if pool_size == 0 and int(pl.get('starts', 64)) < 1:
+        raise _error(f'{src}: planner.starts must be >= 1 without a pool')
+
+    wcfg = data.get('weights', {}) or {}
+    kind = wcfg.get('distribution', 'sphere')
+    try:
+        if kind == 'sphere':
+            space = WeightSpace(env.dim, 'sphere')
+        elif kind == 'box':
+            space = WeightSpace(env.dim, 'box', lower=np.asarray(wcfg.get('lower', -1.0), float),
+                                upper=np.asarray(wcfg.get('upper', 1.0), float))
+        else:
+            raise ValueError(f'weights.distribution must be sphere or box, got {kind!r}')
+    except ValueError as exc:
+        raise _error(f'{src}: {exc}') from None
+
+    learn = data.get('learning', {}) or {}
+    bank_size = _int(learn.get('bank_size', 200), f'{src}: learning.bank_size', 2)
+    global_bank = _int(learn.get('global_bank', 1000), f'{src}: learning.global_bank', 2)
+    bank_seed = _int(learn.get('bank_seed', 0), f'{src}: learning.bank_seed', 0)
+    if global_bank < bank_size:
+        raise _error(f'{src}: learning.global_bank ({global_bank}) must be >= '
+                     f'learning.bank_size ({bank_size})')
+    p = float(learn.get('p', 0.85))
+    if not 0.5 < p <= 1.0:
+        raise _error(f'{src}: learning.p must be in (0.5, 1]')
+    return DriverScenario(name=name, env=env, weight_space=space, planner_settings=dict(pl),
+                          pool_size=pool_size, pool_seed=pool_seed, bank_size=bank_size,
+                          global_bank_size=global_bank, bank_seed=bank_seed, p=p,
+                          description=str(data.get('description', '')), source=src)
+
+
+# -- `bank build`: for the CLI ---------------------------------------------------------------
+
+
+def add_bank_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``bank build --scenario NAME [--jobs N] [--rebuild]`` to a CLI's subparsers."""
+    bp = subparsers.add_parser('bank', help='build the cached pools and banks of a scenario')
+    bsub = bp.add_subparsers(dest='bank_command', required=True)
+    b = bsub.add_parser('build', help='build (or verify and load) the cached bank')
+    b.add_argument('--scenario', action='append', required=True,
+                   help='bundled name or scenario file (repeatable)')
+    b.add_argument('--jobs', type=int, default=0, help='processes (0: all cores)')
+    b.add_argument('--rebuild', action='store_true', help='rebuild even if a valid file exists')
+    b.add_argument('--quiet', action='store_true', help='no progress bar')
+    b.set_defaults(func=cmd_bank_build)
+    return bp
+
+
+def cmd_bank_build(args: argparse.Namespace) -> int:
+    """Build the pool and global bank of each ``--scenario`` (a no-op when cached)."""
+    import os
+    import time
+
+    from .scenario import load_scenario
+    jobs = args.jobs if args.jobs > 0 else (os.cpu_count() or 1)
+    for s in args.scenario:
+        scen = load_scenario(s)
+        if not hasattr(scen, 'global_bank'):
+            print(f'{scen.name}: lattice scenarios plan exactly; there is no bank to build')
+            continue
+        t0 = time.perf_counter()
+        scen.pool(rebuild=args.rebuild)
+        gb = scen.global_bank(jobs=jobs, progress=not args.quiet, rebuild=args.rebuild)
+        u_star = np.einsum('nd,nd->n', gb['features'], gb['weights'])
+        print(f'{scen.name}: pool {scen.pool_size} trajectories, global bank '
+              f"{gb['weights'].shape[0]} weights, d = {scen.dim}; "
+              f'{100 * np.mean(u_star <= 0):.1f}% of bank weights have R* <= 0; '
+              f'{time.perf_counter() - t0:.1f} s')
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``python -m pref_learning_ros.driver_scenario bank build --scenario driver``."""
+    ap = argparse.ArgumentParser(prog='pref-learning')
+    sub = ap.add_subparsers(dest='command', required=True)
+    add_bank_parser(sub)
+    args = ap.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        print(f'pref-learning: error: {exc}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
