@@ -171,7 +171,7 @@ def rollout(controls: np.ndarray, x0: Sequence[float] = ROBOT_X0) -> Rollout:
     n = controls.shape[0]
     x0_, y0_, th0, v0 = (float(a) for a in x0)
     steer = np.repeat(controls[:, 0::2], BLOCK_STEPS, axis=1)          # (N, 50)
-    v = v0 * _DECAY[None, :] + controls[:, 1::2] @ _GAIN               # (N, 51)
+    v = v0 * _DECAY[None, :] + _small_matmul(controls[:, 1::2], _GAIN)  # (N, 51)
     dv = DT * v[:, :STEPS]
     th = np.empty((n, STEPS + 1))
     th[:, 0] = th0
@@ -186,6 +186,11 @@ def rollout(controls: np.ndarray, x0: Sequence[float] = ROBOT_X0) -> Rollout:
     x[:, 1:] += x0_
     y[:, 1:] += y0_
     return Rollout(x, y, th, v, steer)
+
+
+def _small_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b``; small batches avoid BLAS, whose idle threads spin on a shared machine."""
+    return a @ b if a.shape[0] >= 4096 else np.einsum('ij,jk->ik', a, b)
 
 
 def _revcumsum(a: np.ndarray) -> np.ndarray:
@@ -217,7 +222,7 @@ def _backprop(ro: Rollout, gx: np.ndarray, gy: np.ndarray, gth: np.ndarray, gv: 
     steer_bar = DT * v * cth
     grad = np.empty((n, N_CONTROLS))
     grad[:, 0::2] = steer_bar.reshape(n, N_BLOCKS, BLOCK_STEPS).sum(axis=2)
-    grad[:, 1::2] = vbar @ _GAIN.T
+    grad[:, 1::2] = _small_matmul(vbar, _GAIN.T)
     return grad
 
 

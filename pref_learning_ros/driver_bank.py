@@ -74,6 +74,7 @@ def save_arrays(path: FsPath, key: str, settings: dict[str, Any],
     try:
         with os.fdopen(fd, 'wb') as fh:
             np.savez(fh, __meta__=np.array(meta), **arrays)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -139,14 +140,19 @@ def load_pool(env: DriverEnv, size: int, seed: int, directory: Optional[FsPath] 
     settings = pool_settings(env, size, seed)
     key = content_key(settings)
     path = (directory or cache_dir()) / f'{name}-pool-{key[:16]}.npz'
-    arr = cached(path, key, settings, ('controls', 'features'),
-                 lambda: vars(build_pool(env, size, seed)), rebuild)
-    return Pool(arr['controls'], arr['features'])
+
+    def build() -> dict[str, np.ndarray]:
+        pool = build_pool(env, size, seed)
+        return {'controls': pool.controls, 'features': pool.features}
+
+    arr = cached(path, key, settings, ('controls', 'features'), build, rebuild)
+    return Pool(arr['controls'], arr['features'], source=(str(path), key))
 
 
 # -- the global bank of optimal trajectories ---------------------------------------------------
 
 _WORKER: dict[str, Any] = {}
+_THREAD_VARS = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')
 
 
 def _init_worker(planner: DriverPlanner) -> None:
@@ -171,9 +177,21 @@ def solve_all(planner: DriverPlanner, weights: np.ndarray, jobs: int = 1,
     try:
         if jobs > 1 and n > 1:
             import multiprocessing as mp
-            ctx = mp.get_context('fork' if 'fork' in mp.get_all_start_methods() else 'spawn')
-            with ctx.Pool(jobs, initializer=_init_worker, initargs=(planner,)) as pool:
-                for res in pool.imap(_solve, list(weights), chunksize=4):
+            # spawned workers, one BLAS thread each: idle BLAS threads would spin and steal
+            # the other worker's core (a cached pool travels as a file reference)
+            saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+            os.environ.update({k: '1' for k in _THREAD_VARS})
+            try:
+                pool = mp.get_context('spawn').Pool(jobs, initializer=_init_worker,
+                                                    initargs=(planner,))
+            finally:
+                for k, v in saved.items():
+                    if v is None:
+                        os.environ.pop(k, None)
+                    else:
+                        os.environ[k] = v
+            with pool:
+                for res in pool.imap(_solve, list(weights), chunksize=2):
                     out.append(res)
                     if bar:
                         bar.update(1)

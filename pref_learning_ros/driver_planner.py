@@ -42,10 +42,27 @@ class Pool:
 
     controls: np.ndarray
     features: np.ndarray
+    source: Optional[tuple[str, str]] = None   # (cache file, key): pickles as a reference
 
     def __post_init__(self) -> None:
         if self.controls.shape[0] != self.features.shape[0]:
             raise ValueError('pool controls and features must have the same number of rows')
+
+    def __getstate__(self) -> dict:
+        if self.source is None:
+            return dict(vars(self))
+        return {'source': self.source}          # workers re-read (and verify) the cache file
+
+    def __setstate__(self, state: dict) -> None:
+        if 'controls' not in state:
+            from pathlib import Path as FsPath
+
+            from .driver_bank import load_arrays
+            path, key = state['source']
+            arr = load_arrays(FsPath(path), key, ('controls', 'features'))
+            state = {'controls': arr['controls'], 'features': arr['features'],
+                     'source': state['source']}
+        vars(self).update(state)
 
     @property
     def size(self) -> int:
