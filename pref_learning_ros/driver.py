@@ -337,14 +337,12 @@ class DriverEnv:
         for k, name in enumerate(self.feature_names):
             ck = coef[:, k:k + 1] / self.scale[k] if grad else None
             if name == 'lane':
-                lanes = np.array(LANES)
-                sq = (x[:, :, None] - lanes) ** 2
-                idx = np.argmin(sq, axis=2)
-                m = np.take_along_axis(sq, idx[:, :, None], axis=2)[:, :, 0]
-                e = np.exp(-30.0 * m)
+                # offset to the nearest lane centre (the attained one of the min over lanes)
+                off = x - LANE_WIDTH * np.clip(np.rint(x / LANE_WIDTH), -1.0, 1.0)
+                e = np.exp(-30.0 * off * off)
                 val = e.sum(axis=1) * inv_t
                 if grad:
-                    a[0] += ck * (-60.0 * inv_t) * e * (x - lanes[idx])
+                    a[0] += ck * (-60.0 * inv_t) * e * off
             elif name == 'speed':
                 val = ((v - 1.0) ** 2).sum(axis=1) * inv_t
                 if grad:

@@ -20,7 +20,8 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy.optimize import minimize
 
-from .driver import DT, N_CONTROLS, STEPS, DriverEnv, check_controls
+from .blas_threads import single_thread
+from .driver import check_controls, DriverEnv, DT, N_CONTROLS, STEPS
 from .model import Path, Sense, check_weights
 
 
@@ -159,12 +160,13 @@ class DriverPlanner:
             idx, val = self.pool.top(w, max(self.pool_starts, 1))
             pool_val = float(val[0])
             x0.insert(0, self.pool.controls[idx[:self.pool_starts]])
-        cand, r = self._screen(w, np.vstack(x0))
         best_c, best_r = None, -np.inf
-        for k in np.argsort(-r, kind='stable')[:self.polish]:
-            c, rk = self._lbfgs(w, cand[k])
-            if rk > best_r:
-                best_c, best_r = c, rk
+        with single_thread():
+            cand, r = self._screen(w, np.vstack(x0))
+            for k in np.argsort(-r, kind='stable')[:self.polish]:
+                c, rk = self._lbfgs(w, cand[k])
+                if rk > best_r:
+                    best_c, best_r = c, rk
         if self.pool is not None and pool_val > best_r:       # the look-up table step
             best_c, best_r = self.pool.controls[idx[0]].copy(), pool_val
         return best_c, best_r

@@ -1,0 +1,101 @@
+#!/usr/bin/env python3
+"""Driver benchmarks (issue 4 targets): batch simulation, one optimal path, a 1,000-weight bank.
+
+    python benchmarks/bench_driver.py                 # all three
+    python benchmarks/bench_driver.py --skip-bank     # the quick two
+
+1. simulate and featurise 1,000,000 uniform random control vectors (target <= 10 s);
+2. one optimal path, all starts included, with the scenario's cached 1M look-up pool
+   (target <= 0.3 s median);
+3. a 1,000-weight bank from scratch on ``--jobs`` processes into a temporary cache folder
+   (target <= 5 min on 2 cores); the look-up pool is loaded from the normal cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
+
+from pref_learning_ros import driver_bank  # noqa: E402
+from pref_learning_ros.driver import random_controls  # noqa: E402
+from pref_learning_ros.scenario import load_scenario  # noqa: E402
+
+
+def bench_batch(scenario: str, n: int, repeats: int) -> list[float]:
+    env = load_scenario(scenario).env
+    times = []
+    for r in range(repeats):
+        t0 = time.perf_counter()
+        feats = env.features(random_controls(np.random.default_rng(r), n))
+        times.append(time.perf_counter() - t0)
+        assert feats.shape == (n, env.dim)
+    return times
+
+
+def bench_optimal_path(scenario: str, n_weights: int) -> tuple[list[float], float]:
+    scen = load_scenario(scenario)
+    t0 = time.perf_counter()
+    planner = scen.planner()                       # loads (or first builds) the 1M pool
+    t_pool = time.perf_counter() - t0
+    w = scen.weight_space.sample(np.random.default_rng(123), n_weights)
+    times = []
+    for row in w:
+        t0 = time.perf_counter()
+        planner.optimal_path(row)
+        times.append(time.perf_counter() - t0)
+    return times, t_pool
+
+
+def bench_bank(scenario: str, n_weights: int, jobs: int) -> float:
+    scen = load_scenario(scenario)
+    planner = scen.planner()
+    pool_key = driver_bank.pool_key_of(scen.env, scen.pool_size, scen.pool_seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        gb = driver_bank.load_bank(planner, scen.weight_space, n_weights, scen.bank_seed,
+                                   pool_key, directory=driver_bank.FsPath(tmp),
+                                   name=scen.name, jobs=jobs, progress=True)
+        elapsed = time.perf_counter() - t0
+    assert gb['weights'].shape[0] == n_weights
+    return elapsed
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--samples', type=int, default=1_000_000)
+    ap.add_argument('--repeats', type=int, default=3)
+    ap.add_argument('--paths', type=int, default=30, help='weights for the optimal-path timing')
+    ap.add_argument('--bank', type=int, default=1000)
+    ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--skip-bank', action='store_true')
+    ap.add_argument('--scenarios', nargs='+', default=['driver', 'extended-driver'])
+    args = ap.parse_args(argv)
+    print(f'# bench_driver  cpus={os.cpu_count()}  numpy {np.__version__}')
+    for scen in args.scenarios:
+        t = bench_batch(scen, args.samples, args.repeats)
+        print(f'{scen}: simulate+featurise {args.samples:,} random controls: median '
+              f'{np.median(t):.2f} s over {len(t)} (min {min(t):.2f}, max {max(t):.2f}); '
+              f'target <= 10 s')
+    for scen in args.scenarios:
+        t, t_pool = bench_optimal_path(scen, args.paths)
+        print(f'{scen}: one optimal path (64 screened starts + 8 pool starts, 3 L-BFGS-B '
+              f'polishes, 1M look-up): median {np.median(t):.3f} s, p90 '
+              f'{np.percentile(t, 90):.3f} s, max {max(t):.3f} s over {len(t)} weights; '
+              f'target <= 0.3 s median  (pool load {t_pool:.2f} s)')
+    if not args.skip_bank:
+        for scen in args.scenarios:
+            t = bench_bank(scen, args.bank, args.jobs)
+            print(f'{scen}: {args.bank}-weight bank from scratch on {args.jobs} processes: '
+                  f'{t:.1f} s ({t / 60:.2f} min); target <= 5 min')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
