@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Driver benchmarks (issue 4 targets): batch simulation, one optimal path, a 1,000-weight bank.
+"""
+Driver benchmarks (issue 4 targets): batch simulation, one optimal path, a 1,000-weight bank.
 
     python benchmarks/bench_driver.py                 # all three
     python benchmarks/bench_driver.py --skip-bank     # the quick two

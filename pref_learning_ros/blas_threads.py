@@ -1,4 +1,5 @@
-"""Limit OpenBLAS to one thread around tiny linear algebra (best effort, Linux only).
+"""
+Limit OpenBLAS to one thread around tiny linear algebra (best effort, Linux only).
 
 scipy's L-BFGS-B on 10 variables makes thousands of tiny BLAS calls; a multi-threaded OpenBLAS
 spends more time waking and spinning its threads than computing (measured here: 2.7x slower

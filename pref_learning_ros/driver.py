@@ -1,4 +1,5 @@
-"""The Driver and Extended Driver environments (spec §7.1, §7.2): simulator, features, gradient.
+"""
+The Driver and Extended Driver environments (spec §7.1, §7.2): simulator, features, gradient.
 
 Two cars on a three-lane road (lanes are vertical lines at x ∈ {−0.17, 0, 0.17}). Both follow
 the unicycle with friction, integrated by explicit Euler with dt = 0.1 for T = 50 steps::
@@ -93,7 +94,8 @@ def feature_set(name: str) -> tuple[str, ...]:
 
 def check_controls(controls: Sequence[float] | np.ndarray, *, name: str = 'controls'
                    ) -> np.ndarray:
-    """Validate one control vector (10,) or a batch (N, 10); return a float64 (N, 10) array.
+    """
+    Validate one control vector (10,) or a batch (N, 10); return a float64 (N, 10) array.
 
     Raises ``ValueError`` for the wrong length, non-finite entries or entries outside [−1, 1].
     """
@@ -116,7 +118,7 @@ def check_controls(controls: Sequence[float] | np.ndarray, *, name: str = 'contr
 
 
 def human_schedule(v0: float) -> np.ndarray:
-    """The human car's controls per step, (50, 2): steer and accel (spec §7.1.3)."""
+    """Return the human car's controls per step, (50, 2): steer and accel (spec §7.1.3)."""
     u = np.zeros((STEPS, 2))
     u[:, 1] = v0
     u[10:20, 0] = 1.0
@@ -189,7 +191,7 @@ def rollout(controls: np.ndarray, x0: Sequence[float] = ROBOT_X0) -> Rollout:
 
 
 def _small_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a @ b``; small batches avoid BLAS, whose idle threads spin on a shared machine."""
+    """Multiply ``a @ b``; small batches avoid BLAS (idle BLAS threads spin)."""
     return a @ b if a.shape[0] >= 4096 else np.einsum('ij,jk->ik', a, b)
 
 
@@ -199,7 +201,8 @@ def _revcumsum(a: np.ndarray) -> np.ndarray:
 
 def _backprop(ro: Rollout, gx: np.ndarray, gy: np.ndarray, gth: np.ndarray, gv: np.ndarray
               ) -> np.ndarray:
-    """Gradient w.r.t. the (N, 10) controls, given adjoints of the recorded states t = 1..50.
+    """
+    Gradient w.r.t. the (N, 10) controls, given adjoints of the recorded states t = 1..50.
 
     With ``C·_k = Σ_{t>k} ḡ·_t`` (reverse cumulative sums), the Euler sums give
     ``θ̂_t = ḡθ_t + dt v_t (−CX_t sin θ_t + CY_t cos θ_t)`` (heading's total adjoint),
@@ -227,7 +230,8 @@ def _backprop(ro: Rollout, gx: np.ndarray, gy: np.ndarray, gth: np.ndarray, gv: 
 
 
 class DriverEnv:
-    """One Driver situation: robot and human start states, and which features to compute.
+    """
+    One Driver situation: robot and human start states, and which features to compute.
 
     ``features`` is a sequence of names from ``ALL_FEATURES``; ``human_x0`` sets the other car's
     start (the generalisation test cases of spec §8 change it and keep the normalisation).
@@ -278,7 +282,8 @@ class DriverEnv:
 
     def reward_and_grad(self, controls: np.ndarray, weights: np.ndarray
                         ) -> tuple[np.ndarray, np.ndarray]:
-        """Reward ``φ·w`` (N,) and its gradient w.r.t. the controls (N, 10).
+        """
+        Reward ``φ·w`` (N,) and its gradient w.r.t. the controls (N, 10).
 
         ``weights`` is one (d,) vector or one row per control vector (N, d).
         """
@@ -307,7 +312,8 @@ class DriverEnv:
 
     def _features(self, ro: Rollout, coef: Optional[np.ndarray] = None
                   ) -> tuple[np.ndarray, Optional[list[np.ndarray]]]:
-        """Features (N, d); with ``coef`` (N, d) also the adjoints of ``Σ_k coef_k φ_k``.
+        """
+        Features (N, d); with ``coef`` (N, d) also the adjoints of ``Σ_k coef_k φ_k``.
 
         The adjoints are w.r.t. the recorded states: a list ``[gx, gy, gth, gv]`` of (N, 50).
         """

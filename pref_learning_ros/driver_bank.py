@@ -1,4 +1,5 @@
-"""Driver banks on disk: the random-trajectory pool and the global Ω, built once and cached.
+"""
+Driver banks on disk: the random-trajectory pool and the global Ω, built once and cached.
 
 Two files per scenario, both ``.npz`` under ``cache_dir()`` (``$PREF_LEARNING_CACHE``, default
 ``~/.cache/pref_learning_ros``):
@@ -43,7 +44,7 @@ class StaleCacheError(RuntimeError):
 
 
 def cache_dir() -> FsPath:
-    """The cache folder: ``$PREF_LEARNING_CACHE`` or ``~/.cache/pref_learning_ros``."""
+    """Return the cache folder: ``$PREF_LEARNING_CACHE`` or ``~/.cache/pref_learning_ros``."""
     env = os.environ.get(CACHE_ENV)
     return FsPath(env).expanduser() if env else FsPath.home() / '.cache' / 'pref_learning_ros'
 
@@ -136,7 +137,7 @@ def build_pool(env: DriverEnv, size: int, seed: int, chunk: int = 100_000) -> Po
 
 def load_pool(env: DriverEnv, size: int, seed: int, directory: Optional[FsPath] = None,
               name: str = 'driver', rebuild: bool = False) -> Pool:
-    """The cached pool for these settings (built and saved if missing or invalid)."""
+    """Return the cached pool for these settings (built and saved if missing or invalid)."""
     settings = pool_settings(env, size, seed)
     key = content_key(settings)
     path = (directory or cache_dir()) / f'{name}-pool-{key[:16]}.npz'
@@ -165,7 +166,8 @@ def _solve(w: np.ndarray) -> tuple[np.ndarray, float]:
 
 def solve_all(planner: DriverPlanner, weights: np.ndarray, jobs: int = 1,
               progress: bool = False, desc: str = 'bank') -> tuple[np.ndarray, np.ndarray]:
-    """Optimal controls (N, 10) and rewards (N,) for every weight, over ``jobs`` processes.
+    """
+    Optimal controls (N, 10) and rewards (N,) for every weight, over ``jobs`` processes.
 
     Each weight's answer depends only on the weight and the planner (its starts are seeded by
     the weight), so the result does not depend on ``jobs``.
@@ -180,7 +182,7 @@ def solve_all(planner: DriverPlanner, weights: np.ndarray, jobs: int = 1,
             # spawned workers, one BLAS thread each: idle BLAS threads would spin and steal
             # the other worker's core (a cached pool travels as a file reference)
             saved = {k: os.environ.get(k) for k in _THREAD_VARS}
-            os.environ.update({k: '1' for k in _THREAD_VARS})
+            os.environ.update(dict.fromkeys(_THREAD_VARS, '1'))
             try:
                 pool = mp.get_context('spawn').Pool(jobs, initializer=_init_worker,
                                                     initargs=(planner,))
@@ -224,7 +226,7 @@ def bank_settings(env: DriverEnv, planner: DriverPlanner, space: WeightSpace, n_
 
 
 def bank_weights(space: WeightSpace, n_weights: int, seed: int) -> np.ndarray:
-    """The global bank's weights: ``n_weights`` draws from ``space`` (seeded)."""
+    """Draw the global bank's weights: ``n_weights`` draws from ``space`` (seeded)."""
     return space.sample(np.random.default_rng(np.random.SeedSequence([int(seed), 0xBA2C])),
                         int(n_weights))
 
@@ -233,7 +235,7 @@ def load_bank(planner: DriverPlanner, space: WeightSpace, n_weights: int, seed: 
               pool_key: Optional[str], directory: Optional[FsPath] = None,
               name: str = 'driver', jobs: int = 1, progress: bool = False,
               rebuild: bool = False) -> dict[str, np.ndarray]:
-    """The cached global bank: ``weights`` (N, d), ``controls`` (N, 10), ``features`` (N, d)."""
+    """Return the cached global bank: weights (N, d), controls (N, 10), features (N, d)."""
     settings = bank_settings(planner.env, planner, space, n_weights, seed, pool_key)
     key = content_key(settings)
     path = (directory or cache_dir()) / f'{name}-bank-{key[:16]}.npz'

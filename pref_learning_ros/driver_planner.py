@@ -1,4 +1,5 @@
-"""Optimal Driver trajectories for a weight: multi-start L-BFGS-B plus the look-up step.
+"""
+Optimal Driver trajectories for a weight: multi-start L-BFGS-B plus the look-up step.
 
 Spec §7.1.5: maximise ``R = φ(controls)·w`` over the 10 controls in [−1, 1] with scipy's
 L-BFGS-B from several starts, keep the best, then compare with every trajectory of a pool of
@@ -14,20 +15,21 @@ process computes it).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-import zlib
 from typing import Optional, Sequence
+import zlib
 
 import numpy as np
 from scipy.optimize import minimize
 
 from .blas_threads import single_thread
 from .driver import check_controls, DriverEnv, DT, N_CONTROLS, STEPS
-from .model import Path, Sense, check_weights
+from .model import check_weights, Path, Sense
 
 
 @dataclass(frozen=True)
 class DriverPath(Path):
-    """A Driver trajectory: robot poses (x, y, heading) at t = 1..50 with their times.
+    """
+    A Driver trajectory: robot poses (x, y, heading) at t = 1..50 with their times.
 
     ``controls`` are the 10 robot controls; ``human_poses`` is the other car's (50, 3) track at
     the same times, so that a viewer can draw the situation.
@@ -70,7 +72,7 @@ class Pool:
         return int(self.controls.shape[0])
 
     def best(self, weights: np.ndarray, chunk: int = 100_000) -> tuple[np.ndarray, np.ndarray]:
-        """For each row of ``weights`` (K, d): the best pool index and its reward, (K,), (K,)."""
+        """Return, per row of ``weights`` (K, d), the best pool index and its reward."""
         w = np.atleast_2d(weights)
         best_val = np.full(w.shape[0], -np.inf)
         best_idx = np.zeros(w.shape[0], dtype=np.int64)
@@ -84,7 +86,7 @@ class Pool:
         return best_idx, best_val
 
     def top(self, w: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """The ``k`` best pool indices for one weight vector, best first, and their rewards."""
+        """Return the ``k`` best pool indices for one weight vector (best first) and rewards."""
         r = self.features @ w
         k = min(int(k), r.shape[0])
         idx = np.argpartition(-r, k - 1)[:k]
@@ -93,13 +95,14 @@ class Pool:
 
 
 def weight_seed(seed: int, w: np.ndarray) -> np.random.Generator:
-    """A generator that depends only on ``seed`` and the bytes of ``w``."""
+    """Return a generator that depends only on ``seed`` and the bytes of ``w``."""
     key = zlib.crc32(np.ascontiguousarray(w, dtype=np.float64).tobytes())
     return np.random.default_rng(np.random.SeedSequence([int(seed), key]))
 
 
 class DriverPlanner:
-    """Reward-maximising Driver trajectories (``optimal_path``/``optimal_paths`` like lattice).
+    """
+    Reward-maximising Driver trajectories (``optimal_path``/``optimal_paths`` like lattice).
 
     The Driver reward is multi-modal (every lane crossing makes a ridge), so the search has two
     stages, both on the analytic gradient:
@@ -141,7 +144,7 @@ class DriverPlanner:
         self.times = DT * np.arange(1, STEPS + 1)
 
     def settings(self) -> dict:
-        """Everything (besides the pool) that changes this planner's answers (cache keys)."""
+        """Return what (besides the pool) changes this planner's answers, for cache keys."""
         return {'starts': self.starts, 'pool_starts': self.pool_starts,
                 'screen_iters': self.screen_iters, 'polish': self.polish, 'seed': self.seed,
                 'step': self.step, **self.options}
@@ -149,7 +152,7 @@ class DriverPlanner:
     # -- public interface -----------------------------------------------------------------
 
     def optimal_controls(self, weights: np.ndarray) -> tuple[np.ndarray, float]:
-        """The best controls found for one weight vector, and their reward ``φ·w``."""
+        """Return the best controls found for one weight vector, and their reward ``φ·w``."""
         w = check_weights(weights, self.dim)
         if w.ndim != 1:
             raise ValueError('optimal_controls takes one weight vector; use optimal_paths')
@@ -172,16 +175,16 @@ class DriverPlanner:
         return best_c, best_r
 
     def optimal_path(self, weights: np.ndarray) -> DriverPath:
-        """The reward-maximising trajectory for one weight vector."""
+        """Return the reward-maximising trajectory for one weight vector."""
         return self.path_of(self.optimal_controls(weights)[0])
 
     def optimal_paths(self, weights: np.ndarray) -> list[DriverPath]:
-        """One optimal trajectory per row of ``weights``."""
+        """Return one optimal trajectory per row of ``weights``."""
         w = np.atleast_2d(check_weights(weights, self.dim))
         return [self.optimal_path(row) for row in w]
 
     def path_of(self, controls: Sequence[float] | np.ndarray) -> DriverPath:
-        """The trajectory (poses, times, features, human track) of one control vector."""
+        """Return the trajectory (poses, times, features, human track) of one control vector."""
         c = check_controls(controls)[0]
         states = self.env.simulate(c)[0]
         return DriverPath(poses=states[:, :3], features=self.env.features(c), times=self.times,
@@ -189,7 +192,7 @@ class DriverPlanner:
 
     def paths_of(self, controls: np.ndarray, features: Optional[np.ndarray] = None
                  ) -> list[DriverPath]:
-        """Trajectories of a batch of control vectors (features recomputed unless given)."""
+        """Return the trajectories of a batch of controls (features recomputed unless given)."""
         c = check_controls(controls)
         states = self.env.simulate(c)
         feats = self.env.features(c) if features is None else np.asarray(features, float)

@@ -1,4 +1,5 @@
-"""Driver scenarios (``environment: driver``): the schema, the scenario object, bank building.
+"""
+Driver scenarios (``environment: driver``): the schema, the scenario object, bank building.
 
 A Driver scenario file looks like ``config/scenarios/driver.yaml``::
 
@@ -76,11 +77,11 @@ class DriverScenario:
 
     @property
     def human_poses(self) -> np.ndarray:
-        """The human car's (50, 3) track x, y, heading at t = 1..50."""
+        """Return the human car's (50, 3) track x, y, heading at t = 1..50."""
         return self.env.human[:, :3].copy()
 
     def pool(self, rebuild: bool = False) -> Pool:
-        """The random-trajectory look-up pool (cached on disk)."""
+        """Load the random trajectories of the look-up step, cached on disk."""
         if self._pool is None or rebuild:
             self._pool = (load_pool(self.env, self.pool_size, self.pool_seed, name=self.name,
                                     rebuild=rebuild) if self.pool_size > 0 else None)
@@ -88,7 +89,7 @@ class DriverScenario:
         return self._pool
 
     def planner(self, pair: int = 0) -> DriverPlanner:
-        """The optimal-trajectory planner, with the pool as look-up table (built once)."""
+        """Return the optimal-trajectory planner, with the pool as look-up table (built once)."""
         if pair not in (0, -1):
             raise _error(f'{self.name}: Driver scenarios have one situation (pair 0), got '
                          f'{pair}')
@@ -98,7 +99,7 @@ class DriverScenario:
 
     def global_bank(self, jobs: int = 1, progress: bool = False, rebuild: bool = False
                     ) -> dict[str, np.ndarray]:
-        """The cached global bank: weights, optimal controls and their features."""
+        """Return the cached global bank: weights, optimal controls and their features."""
         if self._bank is None or rebuild:
             pool_key = (pool_key_of(self.env, self.pool_size, self.pool_seed)
                         if self.pool_size > 0 else None)

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Recompute the Driver feature divisors: the std of each raw feature over random controls.
+"""
+Recompute the Driver feature divisors: the std of each raw feature over random controls.
 
 Spec §7.1.4: every Driver feature is divided by the standard deviation of the raw feature over
 trajectories whose 10 controls are uniform in [-1, 1]. The first four divisors are the EAL

@@ -1,18 +1,21 @@
-"""Driver and Extended Driver: simulator vs an independent implementation, gradient, optimiser,
-bad input, cached banks and scenario loading."""
+"""
+Driver and Extended Driver tests.
+
+Simulator vs an independent implementation, gradient, optimiser, bad input, cached banks and
+scenario loading.
+"""
 
 from pathlib import Path as FsPath
 import time
 
 import numpy as np
-import pytest
-
 from pref_learning_ros import driver_bank
 from pref_learning_ros.driver import (
     check_controls, DRIVER_FEATURES, DriverEnv, euler_rollout, EXTENDED_FEATURES, ROBOT_X0)
 from pref_learning_ros.driver_planner import DriverPlanner
 from pref_learning_ros.experiment import run_once, SimulationConfig
 from pref_learning_ros.scenario import load_scenario, scenario_from_dict, ScenarioError
+import pytest
 
 ROOT = FsPath(__file__).resolve().parent.parent
 FIXTURE = ROOT.parent / 'shared' / 'fixtures' / 'driver_optimal_312.npz'
