@@ -147,6 +147,8 @@ def test_bundled_driver_scenarios():
     drv = load_scenario('driver')
     assert (drv.dim, drv.sense, drv.bank_size) == (4, 1, 200)
     assert load_scenario('extended-driver').dim == 10
+    d12 = scenario_from_dict(_tiny(driver={'features': 'extended-12'}))     # the d = 12 switch
+    assert d12.dim == 12 and d12.feature_names[7:9] == ('max_lat_acc', 'sum_ang_acc')
     human = {k: load_scenario(f'driver-t{k}').env.human_x0 for k in range(1, 6)}
     assert human[2][0] == -0.17 and human[3][1] == 0.5 and human[5][3] == 0.2
     for k in range(1, 6):          # the training normalisation is kept in the test cases
