@@ -100,7 +100,10 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
     p = cfg.p if cfg.p is not None else scenario.p
 
     w_u = scenario.weight_space.sample(st.user, 1)[0]
-    bank = build_bank(scenario, pair, scenario.weight_space.sample(st.bank, n_bank))
+    if hasattr(scenario, 'run_bank'):    # Driver: a random subset of a cached global bank
+        bank = scenario.run_bank(pair, st.bank, n_bank)
+    else:
+        bank = build_bank(scenario, pair, scenario.weight_space.sample(st.bank, n_bank))
     u_bank = utility(bank.features, w_u, sense)
     u_star = max(planner.optimal_path(w_u).utility(w_u, sense), float(u_bank.max()))
     u_min = float(u_bank.min())
@@ -170,6 +173,8 @@ def run_records(scenario: Scenario, cfg: SimulationConfig, run_ids: Sequence[int
                 ) -> list[dict[str, Any]]:
     """Run the given runs (in ``jobs`` processes when > 1); records come back in order."""
     run_ids = list(run_ids)
+    if hasattr(scenario, 'prepare'):     # Driver: build the cached banks once, not per worker
+        scenario.prepare(jobs=jobs)
     if jobs > 1 and len(run_ids) > 1 and scenario.source != '<dict>':
         import multiprocessing as mp
         records = []
