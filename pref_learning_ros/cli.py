@@ -2,7 +2,8 @@
 The ``pref-learning`` command line (also ``python -m pref_learning_ros``).
 
 Subcommands: ``simulate`` (the paper's protocol, JSON out), ``compare`` (two result files,
-per iteration, with a Mann-Whitney test), ``plan`` (an optimal path for given weights),
+per iteration, with a Mann-Whitney test), ``reproduce`` (the paper's experiments and a report),
+``plan`` (an optimal path for given weights), ``bank build`` (cache a scenario's bank),
 ``scenarios`` (bundled scenario names), ``check`` (validate a scenario file).
 Bad input ends with a one-line ``pref-learning: error: ...`` message and exit code 2.
 """
@@ -17,8 +18,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .driver_scenario import add_bank_parser
 from .experiment import ALL_METHODS
-from .model import check_weights
+from .model import check_weights, Sense
 from .scenario import bundled_scenarios, load_scenario, ScenarioError
 
 EXIT_USAGE = 2
@@ -84,10 +86,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
         print('warning: the weights lie outside the admissible cone of this scenario',
               file=sys.stderr)
     path = scen.planner(args.start_goal).optimal_path(w)
+    score = 'cost' if scen.sense is Sense.COST else 'reward'
     out = {'scenario': scen.name, 'start_goal': args.start_goal, 'weights': w.tolist(),
-           'cost': float(path.features @ w),
+           score: float(path.features @ w),
            'features': dict(zip(scen.feature_names, path.features.tolist())),
            'poses': path.poses.round(6).tolist()}
+    controls = getattr(path, 'controls', None)
+    if controls is not None:
+        out['controls'] = np.asarray(controls).round(6).tolist()
     print(json.dumps(out, indent=1))
     return 0
 
@@ -120,7 +126,12 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 
 def cmd_check(args: argparse.Namespace) -> int:
     scen = load_scenario(args.scenario)
-    lat = scen.lattice
+    lat = getattr(scen, 'lattice', None)
+    if lat is None:
+        print(f'{scen.name}: {scen.sense.name.lower()} task, d = {scen.dim} '
+              f"({', '.join(scen.feature_names)}), weights: {scen.weight_space.kind}, "
+              f'|Omega| = {scen.bank_size} per run')
+        return 0
     print(f'{scen.name}: {lat.width}x{lat.height} cells of {lat.cell_size:g} m, '
           f'{lat.cells.shape[0]} free, {lat.n_states} states, {lat.n_edges} edges, '
           f'{len(lat.areas)} areas, d = {scen.dim}, weights: {scen.weight_space.kind}')
@@ -204,6 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.set_defaults(func=cmd_reproduce)
 
     sub.add_parser('scenarios', help='list bundled scenarios').set_defaults(func=cmd_scenarios)
+
+    add_bank_parser(sub)
 
     cp = sub.add_parser('check', help='validate a scenario and count its distinct paths')
     cp.add_argument('--scenario', required=True)

@@ -55,6 +55,7 @@ class DriverScenario:
     planner_settings: dict[str, Any]
     pool_size: int = 1_000_000
     pool_seed: int = 0
+    entropy_pairs: int = 500_000
     bank_size: int = 200
     global_bank_size: int = 1000
     bank_seed: int = 0
@@ -111,6 +112,17 @@ class DriverScenario:
     def prepare(self, jobs: int = 1, progress: bool = False) -> None:
         """Build (or load) the pool and the global bank before any run needs them."""
         self.global_bank(jobs=jobs, progress=progress)
+
+    def pair_pool(self, pair: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Return the sample-based methods' query pool: ``entropy_pairs`` random trajectory pairs.
+
+        As in the published Entropy runs (spec §5.2), each pair is two independent uniform
+        random control vectors: consecutive pool entries, so no extra simulation is needed.
+        """
+        feats = self.pool().features
+        n = min(self.entropy_pairs, feats.shape[0] // 2)
+        return feats[0:2 * n:2], feats[1:2 * n:2]
 
     def run_bank(self, pair: int, rng: np.random.Generator, n: int) -> Bank:
         """Ω for one run: a random ``n``-subset of the global bank (look-up step applied)."""
@@ -230,8 +242,11 @@ def driver_scenario_from_dict(data: Mapping[str, Any], source: str = '<dict>'
     p = float(learn.get('p', 0.85))
     if not 0.5 < p <= 1.0:
         raise _error(f'{src}: learning.p must be in (0.5, 1]')
+    entropy_pairs = _int(learn.get('entropy_pairs', 500_000), f'{src}: learning.entropy_pairs',
+                         1)
     return DriverScenario(name=name, env=env, weight_space=space, planner_settings=dict(pl),
-                          pool_size=pool_size, pool_seed=pool_seed, bank_size=bank_size,
+                          pool_size=pool_size, pool_seed=pool_seed, entropy_pairs=entropy_pairs,
+                          bank_size=bank_size,
                           global_bank_size=global_bank, bank_seed=bank_seed, p=p,
                           description=str(data.get('description', '')), source=src)
 

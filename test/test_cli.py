@@ -87,3 +87,14 @@ def test_compare_two_result_files(tmp_path, capsys):
     out = capsys.readouterr().out
     assert 'regret (6 runs) vs random (6 runs)' in out and 'p = ' in out
     assert main(['compare', files[0], str(tmp_path / 'missing.json')]) == 2
+
+
+def test_driver_scenarios_through_the_cli(capsys):
+    assert main(['check', '--scenario', 'driver']) == 0
+    assert 'reward task, d = 4 (lane, speed, heading, collision)' in capsys.readouterr().out
+    assert main(['check', '--scenario', 'extended-driver']) == 0
+    assert 'd = 10' in capsys.readouterr().out
+    assert main(['plan', '--scenario', 'driver', '--weights', '1,2,3']) == 2
+    assert 'must have 4 entries' in capsys.readouterr().err
+    assert main(['bank', 'build', '--scenario', 'mobile-s', '--quiet']) == 0
+    assert 'no bank to build' in capsys.readouterr().out

@@ -26,3 +26,4 @@ learning:
   global_bank: 1000              # weights with cached optimal paths; each run draws bank_size
   bank_seed: 0
   p: 0.85
+  entropy_pairs: 500000         # random trajectory pairs scored by Entropy (spec §5.2)

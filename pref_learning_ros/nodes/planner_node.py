@@ -3,8 +3,9 @@ Planner node: optimal paths and features for given weights, on one scenario.
 
 Serves ``planner/request`` (many weights at once; the reply carries the request id and this
 node's name, so several planners can serve one learner) and publishes the optimal path of the
-latest ``weights`` on ``plan`` (latched), its features on ``plan/features`` and the scenario's
-grid on ``~/map``.
+latest ``weights`` on ``plan`` (latched), its features on ``plan/features``, and the situation:
+the scenario's grid on ``~/map`` (lattice scenarios) or the other, human-driven car's trajectory
+on ``plan/other_agent`` with a stamp per pose (Driver scenarios).
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from typing import Any, Optional
 from msg_adapters import (decode_request, encode_error, encode_reply, grid_to_msg,
                           matrix_to_msg, msg_to_matrix, path_to_msg, status_line)
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
-from pref_learning_ros.model import check_weights
+import numpy as np
+from pref_learning_ros.model import check_weights, Path
 from pref_learning_ros.scenario import load_scenario
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
@@ -52,9 +54,17 @@ class PlannerNode(Node):
                                                     self.on_request, VOLATILE)
         self.weights_sub = self.create_subscription(Float64MultiArray, 'weights',
                                                     self.on_weights, LATCHED)
-        lat = self.scenario.lattice
-        self.map_pub.publish(grid_to_msg(lat.occupied, lat.cell_size, lat.origin, self.frame_id,
-                                         self.get_clock().now().to_msg()))
+        self.other_pub = self.create_publisher(PathMsg, 'plan/other_agent', LATCHED)
+        now = self.get_clock().now().to_msg()
+        lat = getattr(self.scenario, 'lattice', None)
+        if lat is not None:
+            self.map_pub.publish(grid_to_msg(lat.occupied, lat.cell_size, lat.origin,
+                                             self.frame_id, now))
+        human = getattr(self.scenario, 'human_poses', None)
+        if human is not None:          # Driver: the human car, on the robot path's time axis
+            other = Path(poses=human, features=np.zeros(self.scenario.dim),
+                         times=self.planner.times)
+            self.other_pub.publish(path_to_msg(other, now, self.frame_id))
         self._status(event='ready')
         self.get_logger().info(f'planning on {self.scenario.name} pair {pair} '
                                f'({self.scenario.dim} features)')
