@@ -16,7 +16,7 @@ from typing import Optional
 
 import numpy as np
 
-from .learning import Answer, Query
+from .learning import Answer, answer_for, Query
 from .model import Sense
 
 LN2 = float(np.log(2.0))
@@ -211,13 +211,7 @@ class SampleLearner:
 
     def answer(self, query_id: int, choice: int) -> Answer:
         """Record the answer to the pending query (0: A, 1: B) and resample the posterior."""
-        q = self._pending
-        if q is None or query_id != q.id:
-            raise ValueError(f'query {query_id} is not the open query '
-                             f"({'none' if q is None else q.id})")
-        if choice not in (0, 1):
-            raise ValueError(f'choice must be 0 (A) or 1 (B), got {choice!r}')
-        a = Answer(query_id=q.id, i=q.i, j=q.j, choice=int(choice))
+        a = answer_for(self._pending, query_id, choice)
         self._apply(a)
         return a
 

@@ -176,6 +176,16 @@ class Answer:
     choice: int
 
 
+def answer_for(pending: Optional[Query], query_id: int, choice: int) -> Answer:
+    """Check an answer against the open query; raise ``ValueError`` if it does not apply."""
+    if pending is None or query_id != pending.id:
+        raise ValueError(f'query {query_id} is not the open query '
+                         f"({'none' if pending is None else pending.id})")
+    if choice not in (0, 1):
+        raise ValueError(f'choice must be 0 (A) or 1 (B), got {choice!r}')
+    return Answer(query_id=pending.id, i=pending.i, j=pending.j, choice=int(choice))
+
+
 @dataclass
 class Learner:
     """
@@ -282,13 +292,7 @@ class Learner:
 
         Raises ``ValueError`` (and changes nothing) for an unknown query or a bad choice.
         """
-        q = self._pending
-        if q is None or query_id != q.id:
-            raise ValueError(f'query {query_id} is not the open query '
-                             f"({'none' if q is None else q.id})")
-        if choice not in (0, 1):
-            raise ValueError(f'choice must be 0 (A) or 1 (B), got {choice!r}')
-        a = Answer(query_id=q.id, i=q.i, j=q.j, choice=int(choice))
+        a = answer_for(self._pending, query_id, choice)
         self._apply(a)
         return a
 
