@@ -5,6 +5,7 @@ Simulator vs an independent implementation, gradient, optimiser, bad input, cach
 scenario loading.
 """
 
+import os
 from pathlib import Path as FsPath
 import time
 
@@ -21,7 +22,9 @@ ROOT = FsPath(__file__).resolve().parent.parent
 FIXTURE = ROOT.parent / 'shared' / 'fixtures' / 'driver_optimal_312.npz'
 if not FIXTURE.exists():
     FIXTURE = FsPath('/work/shared/fixtures/driver_optimal_312.npz')
-needs_fixture = pytest.mark.skipif(not FIXTURE.exists(), reason='fixture file not found')
+# CI lays shared/ beside the clone: there a missing fixture is a failure, not a skip
+needs_fixture = pytest.mark.skipif(not FIXTURE.exists() and not os.environ.get('CI'),
+                                   reason='fixture file not found')
 
 ENVS = {'driver': DRIVER_FEATURES, 'extended-10': EXTENDED_FEATURES[10],
         'extended-12': EXTENDED_FEATURES[12]}
