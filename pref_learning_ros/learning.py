@@ -215,12 +215,11 @@ class Learner:
         self._rng = np.random.default_rng(self.seed)
         self._symmetric = (pair_regret(self.bank, self.form)
                            if self.method != 'random' and self.bank.size <= _SMALL_BANK else None)
-        feats = self.bank.features
+        self._feats = self.bank.features
         self._pref = np.empty((0, self.bank.dim))
         self._other = np.empty((0, self.bank.dim))
         self._log_post = np.zeros(self.bank.size)
         self._pending: Optional[Query] = None
-        self._feats = feats
         answers, self.history = list(self.history), []
         for a in answers:
             if self.method == 'random':
