@@ -36,14 +36,37 @@ class ReproConfig:
     seed: int = 0
     chunk: int = 20
     gen_users: int = 40
-    gen_estimates: int = 200
+    gen_estimates: int = 200          # per user, Mobile-S (cheap exact planner)
+    gen_estimates_driver: int = 50    # per user, Driver: 6 scenarios × optimisations each
+    fig2_weights: int = 3000
 
 
 FULL = ReproConfig()
-QUICK = ReproConfig(runs=6, iterations=3, chunk=3, gen_users=3, gen_estimates=12)
+QUICK = ReproConfig(runs=6, iterations=3, chunk=3, gen_users=3, gen_estimates=12,
+                    gen_estimates_driver=4, fig2_weights=40)
+DRIVER_ENVS = ('driver', 'extended-driver')
+# a lighter optimiser for the many generalisation solves (same for training and test cases)
+GEN_PLANNER = {'starts': 16, 'pool_starts': 8, 'screen_iters': 50, 'polish': 1, 'seed': 0}
 
 # The paper's numbers (spec §10) for the environments we run, as printed.
 PAPER = {
+    'driver': {
+        'regret_median_zero_by': '–', 'entropy_median_zero_by': '–',
+        'regret_final_mean': 'Regret better at k = 2–8, Entropy slightly better at 9–10',
+        'entropy_final_mean': '"overall equally well"',
+        'easiness_regret': '0.94', 'easiness_entropy': '0.84',
+        'weight_error': 'Entropy lower, smaller deviations',
+        'generalisation': 'path 0.92, weight 0.28',
+    },
+    'extended-driver': {
+        'regret_median_zero_by': '≈ 8 (mean and median ≈ 0)',
+        'entropy_median_zero_by': 'never (final median ≈ 0.05)',
+        'regret_final_mean': 'lower than Entropy from k = 4',
+        'entropy_final_mean': 'better at k = 1–3, little progress after 6',
+        'easiness_regret': '0.96', 'easiness_entropy': '0.92',
+        'weight_error': 'both limited progress',
+        'generalisation': 'path 0.80, weight 0.27',
+    },
     'mobile-s': {
         'regret_median_zero_by': 'after 5 iterations ("nearly all trials converged")',
         'regret_final_mean': '≈ 0.05',
@@ -170,6 +193,74 @@ def generalisation_learned(scen: Scenario, records: list[dict[str, Any]]) -> dic
         tp.append(rec['path_error'])
         test.append(np.array(errs).T)                                 # (K, pairs - 1)
     return _correlations(np.array(tw), np.array(tp), np.array(test))
+
+
+def _driver_solve(scen, weights: np.ndarray, jobs: int, settings: dict) -> np.ndarray:
+    """Features of the optimal trajectories of ``weights`` on a Driver scenario (parallel)."""
+    from .driver_bank import solve_all
+    from .driver_planner import DriverPlanner
+    planner = DriverPlanner(scen.env, scen.pool(), **settings)
+    controls, _ = solve_all(planner, weights, jobs=jobs)
+    return scen.env.features(controls)
+
+
+def generalisation_scenarios(scen, rc: ReproConfig, jobs: int) -> dict[str, Any]:
+    """
+    Train on the default Driver situation, test on the five others (spec §8).
+
+    ``gen_users`` users; each gets ``gen_estimates_driver`` estimates ``normalise(w_u + σz)``.
+    Every estimate's optimal trajectory is found on the training scenario and on each test
+    scenario (the other car starts elsewhere; training normalisation kept) with the lighter
+    ``GEN_PLANNER`` optimiser, and compared with the user's own optimum there.
+    """
+    rng = np.random.default_rng([rc.seed, 5])
+    users = scen.weight_space.sample(rng, rc.gen_users)
+    est = np.concatenate([_cone_estimates(scen, w, rng, rc.gen_estimates_driver)
+                          for w in users])                         # (U*E, d)
+    owner = np.repeat(np.arange(rc.gen_users), rc.gen_estimates_driver)
+    errs = []
+    for name in [scen.name] + [f'{scen.name}-t{k}' for k in range(1, 6)]:
+        case = load_scenario(name)
+        feats = _driver_solve(case, np.vstack([users, est]), jobs, GEN_PLANNER)
+        u_users = np.einsum('nd,nd->n', feats[:rc.gen_users], users)
+        u_est = np.einsum('nd,nd->n', feats[rc.gen_users:], users[owner])
+        errs.append([path_error(u, u_users[o]) for u, o in zip(u_est, owner)])
+    errs = np.array(errs)                                          # (6, U*E)
+    train_w = np.array([weight_error(e, users[o]) for e, o in zip(est, owner)])
+    return _correlations(train_w, errs[0], errs[1:].T)
+
+
+def figure2(scen, rc: ReproConfig, out: FsPath, jobs: int) -> dict[str, Any]:
+    """
+    Fig. 2: weight error against path error of ``fig2_weights`` random weights (Driver).
+
+    The weights and their optimal trajectories are a cached bank of their own; the user is one
+    fixed random weight. Both errors are divided by their maximum, as in the paper.
+    """
+    from .driver_bank import load_bank, pool_key_of
+    gb = load_bank(scen.planner(), scen.weight_space, rc.fig2_weights, rc.seed + 2,
+                   pool_key_of(scen.env, scen.pool_size, scen.pool_seed),
+                   name=f'{scen.name}-fig2', jobs=jobs)
+    w_u = scen.weight_space.sample(np.random.default_rng([rc.seed, 2]), 1)[0]
+    u_star = max(scen.planner().optimal_path(w_u).utility(w_u, scen.sense),
+                 float((gb['features'] @ w_u).max()))
+    pe = np.array([path_error(u, u_star) for u in gb['features'] @ w_u])
+    we = np.array([weight_error(w, w_u) for w in gb['weights']])
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for ax, v, label in ((axes[0], we, 'weight error'), (axes[1], pe, 'path error')):
+        ax.hist(v / v.max(), bins=40, color='#1f77b4')
+        ax.set_xlabel(f'normalised {label}')
+        ax.set_ylabel('weights')
+    fig.suptitle(f'{scen.name}: {rc.fig2_weights} random weights against one user')
+    fig.tight_layout()
+    f = out / f'fig2_{scen.name}.png'
+    fig.savefig(f, dpi=110)
+    plt.close(fig)
+    n_pe = np.unique(np.round(pe / max(pe.max(), 1e-12), 3)).size
+    n_we = np.unique(np.round(we / we.max(), 3)).size
+    return {'figure': f.name, 'distinct_normalised_path_errors': int(n_pe),
+            'distinct_normalised_weight_errors': int(n_we)}
 
 
 def _pearson(x: np.ndarray, y: np.ndarray) -> float:
@@ -310,10 +401,20 @@ def run_environment(env: str, rc: ReproConfig, out: FsPath, jobs: int,
         'figures': plot_learning(env, runs, out),
     }
     t = time.perf_counter()
-    res['generalisation'] = generalisation_pairs(scen, rc)
+    if env in DRIVER_ENVS:
+        res['generalisation'] = generalisation_scenarios(scen, rc, jobs)
+        res['generalisation_learned'] = {}
+    else:
+        res['generalisation'] = generalisation_pairs(scen, rc)
+        res['generalisation_learned'] = {m: generalisation_learned(scen, r)
+                                         for m, r in runs.items()}
     res['figures'].append(plot_generalisation(env, res['generalisation'], out))
-    res['generalisation_learned'] = {m: generalisation_learned(scen, r) for m, r in runs.items()}
     res['seconds']['generalisation'] = time.perf_counter() - t
+    if env == 'driver':
+        t = time.perf_counter()
+        res['figure2'] = figure2(scen, rc, out, jobs)
+        res['figures'].insert(0, res['figure2']['figure'])
+        res['seconds']['figure2'] = time.perf_counter() - t
     res['regret_median_zero_by'] = _median_zero_by(summary['regret']['path_error']['median'])
     res['entropy_median_zero_by'] = _median_zero_by(summary['entropy']['path_error']['median'])
     return res
@@ -372,11 +473,32 @@ def write_report(results: dict[str, Any], rc: ReproConfig, out: FsPath) -> FsPat
             lines.append(f'| Pearson r train→test on the learned estimates ({m}), path / weight '
                          f'| – | {_fmt(gl["path_r_mean"], 2)} / {_fmt(gl["weight_r_mean"], 2)} |')
         lines.append('')
-        lines += ['The first generalisation rows use the spec §8 protocol (noisy estimates '
-                  f'`normalise(w_u + σz)`, {rc.gen_users} users × {rc.gen_estimates} estimates, '
-                  'σ log-uniform in [0.01, 10]); the last rows use the estimates the learners '
-                  "actually made, trained on the run's start–goal pair and tested on the others.",
-                  '']
+        if env in DRIVER_ENVS:
+            lines += ['Generalisation (spec §8): trained on the default situation, tested on '
+                      f'the five test cases; {rc.gen_users} users × {rc.gen_estimates_driver} '
+                      'noisy estimates `normalise(w_u + σz)`, σ log-uniform in [0.01, 10], '
+                      'optimal trajectories from a lighter optimiser (16 screened starts, one '
+                      'polish) on every case.', '']
+        else:
+            lines += ['The first generalisation rows use the spec §8 protocol (noisy estimates '
+                      f'`normalise(w_u + σz)`, {rc.gen_users} users × {rc.gen_estimates} '
+                      'estimates, σ log-uniform in [0.01, 10], redrawn until admissible); the '
+                      'last rows use the estimates the learners actually made, trained on the '
+                      "run's start–goal pair and tested on the others.", '']
+        if env in DRIVER_ENVS:
+            paper_e = {'driver': (0.94, 0.84), 'extended-driver': (0.96, 0.92)}[env]
+            ours_e = (s['regret']['easiness_mean'], s['entropy']['easiness_mean'])
+            ok_e = all(abs(a - b) <= 0.04 for a, b in zip(ours_e, paper_e))
+            ok_r = (g['path_r_mean'] >= 0.7) and (g['weight_r_mean'] <= 0.45)
+            lines += [f'Acceptance bands (spec §10): mean easiness within ±0.04 of the paper '
+                      f'({paper_e[0]} / {paper_e[1]}): **{"yes" if ok_e else "no"}**; Pearson '
+                      f'r path ≥ 0.7 and weight ≤ 0.45: **{"yes" if ok_r else "no"}**.', '']
+            if 'figure2' in res:
+                f2 = res['figure2']
+                lines += [f'Fig. 2: {f2["distinct_normalised_path_errors"]} distinct normalised '
+                          f'path errors (to 3 decimals) against '
+                          f'{f2["distinct_normalised_weight_errors"]} distinct normalised weight '
+                          'errors: the path error is "nearly discrete".', '']
         if env == 'mobile-s':
             ok1 = res['regret_median_zero_by'] is not None and res['regret_median_zero_by'] <= 7
             ok2 = r_fin < e_fin
@@ -400,13 +522,11 @@ def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
     out.mkdir(parents=True, exist_ok=True)
     bar = bar or (lambda total, desc: (None, lambda: None))
     if envs is None:
-        envs = ['mobile-s']
+        envs = ['mobile-s', 'driver', 'extended-driver']
     for env in envs:
-        if env not in ('mobile-s',):
-            try:
-                load_scenario(env)
-            except ScenarioError as exc:
-                raise ScenarioError(f'cannot reproduce {env}: {exc}') from None
+        if env not in ('mobile-s',) + DRIVER_ENVS:
+            raise ScenarioError(f'cannot reproduce {env!r}: the paper has mobile-s, driver and '
+                                'extended-driver')
     results = {'config': asdict(rc), 'quick': quick, 'environments': {}}
     for env in envs:
         results['environments'][env] = run_environment(env, rc, out, jobs, bar)
