@@ -123,8 +123,8 @@ def significance(a: np.ndarray, b: np.ndarray) -> list[float]:
     return out
 
 
-def _cone_estimates(scen: Scenario, w_u: np.ndarray, rng: np.random.Generator, n: int
-                    ) -> np.ndarray:
+def _noisy_estimates(scen: Scenario, w_u: np.ndarray, rng: np.random.Generator,
+                     n: int) -> np.ndarray:
     """
     ``n`` noisy estimates ``normalise(w_u + σ z)``, σ log-uniform in [1e-2, 1e1] (spec §8).
 
@@ -152,7 +152,7 @@ def generalisation_pairs(scen: Scenario, rc: ReproConfig) -> dict[str, Any]:
     tw, tp, test = [], [], []
     for user in range(rc.gen_users):
         w_u = scen.weight_space.sample(rng, 1)[0]
-        est = _cone_estimates(scen, w_u, rng, rc.gen_estimates)
+        est = _noisy_estimates(scen, w_u, rng, rc.gen_estimates)
         errs = []
         for k in range(n_pairs):
             planner = scen.planner(k)
@@ -215,7 +215,7 @@ def generalisation_scenarios(scen, rc: ReproConfig, jobs: int) -> dict[str, Any]
     """
     rng = np.random.default_rng([rc.seed, 5])
     users = scen.weight_space.sample(rng, rc.gen_users)
-    est = np.concatenate([_cone_estimates(scen, w, rng, rc.gen_estimates_driver)
+    est = np.concatenate([_noisy_estimates(scen, w, rng, rc.gen_estimates_driver)
                           for w in users])                         # (U*E, d)
     owner = np.repeat(np.arange(rc.gen_users), rc.gen_estimates_driver)
     errs = []
