@@ -311,6 +311,18 @@ def _boxes(ax, data: dict[str, np.ndarray], title: str, ylabel: str) -> None:
             box.set_facecolor(colours.get(method, 'grey'))
             box.set_alpha(0.6)
         ax.plot([], [], 's', color=colours.get(method, 'grey'), label=method.capitalize())
+    # a handful of users with an optimum near 0 have huge ratio errors: keep the boxes readable
+    everything = np.concatenate([a.ravel() for a in data.values()])
+    whiskers = []
+    for a in list(data.values()) + [everything[:, None]]:
+        lo, hi = np.percentile(a, [25, 75], axis=0)
+        whiskers.append(float(np.max(hi + 1.5 * (hi - lo))))
+    top = max(max(whiskers), 1e-3)
+    if everything.max() > 3.0 * top:
+        ax.set_ylim(bottom=min(0.0, float(everything.min())), top=1.2 * top)
+        hidden = int((everything > 1.2 * top).sum())
+        ax.text(0.01, 0.98, f'{hidden} points above the axis (max {everything.max():.3g})',
+                transform=ax.transAxes, va='top', fontsize=8)
     ax.set_xticks(range(1, k + 1))
     ax.set_xlabel('iteration')
     ax.set_ylabel(ylabel)
