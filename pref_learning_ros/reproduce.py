@@ -145,6 +145,15 @@ def _noisy_estimates(scen: Scenario, w_u: np.ndarray, rng: np.random.Generator,
     raise RuntimeError('could not draw admissible estimates')
 
 
+def _pair_path_errors(scen: Scenario, pair: int, w_u: np.ndarray, est: np.ndarray
+                      ) -> list[float]:
+    """Path error, for user ``w_u``, of each estimate's optimal path on start–goal ``pair``."""
+    planner = scen.planner(pair)
+    u_star = planner.optimal_path(w_u).utility(w_u, scen.sense)
+    u_est = utility(np.array([p.features for p in planner.optimal_paths(est)]), w_u, scen.sense)
+    return [path_error(x, u_star) for x in u_est]
+
+
 def generalisation_pairs(scen: Scenario, rc: ReproConfig) -> dict[str, Any]:
     """Train on one start–goal pair, test the same estimate on the others (spec §8, Mobile)."""
     rng = np.random.default_rng([rc.seed, 8])
@@ -155,11 +164,7 @@ def generalisation_pairs(scen: Scenario, rc: ReproConfig) -> dict[str, Any]:
         est = _noisy_estimates(scen, w_u, rng, rc.gen_estimates)
         errs = []
         for k in range(n_pairs):
-            planner = scen.planner(k)
-            u_star = planner.optimal_path(w_u).utility(w_u, scen.sense)
-            u_est = utility(np.array([p.features for p in planner.optimal_paths(est)]), w_u,
-                            scen.sense)
-            errs.append([path_error(x, u_star) for x in u_est])
+            errs.append(_pair_path_errors(scen, k, w_u, est))
         errs = np.array(errs)                                        # (pairs, E)
         train = user % n_pairs
         tw.append([weight_error(e, w_u) for e in est])
@@ -182,13 +187,8 @@ def generalisation_learned(scen: Scenario, records: list[dict[str, Any]]) -> dic
         est = np.array(rec['estimates'])
         errs = []
         for k in range(n_pairs):
-            if k == rec['start_goal']:
-                continue
-            planner = scen.planner(k)
-            u_star = planner.optimal_path(w_u).utility(w_u, scen.sense)
-            u_est = utility(np.array([p.features for p in planner.optimal_paths(est)]), w_u,
-                            scen.sense)
-            errs.append([path_error(x, u_star) for x in u_est])
+            if k != rec['start_goal']:
+                errs.append(_pair_path_errors(scen, k, w_u, est))
         tw.append(rec['weight_error'])
         tp.append(rec['path_error'])
         test.append(np.array(errs).T)                                 # (K, pairs - 1)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import signal
 from typing import Any, Callable, Optional, Sequence
 
+from pref_learning_ros.scenario import load_scenario
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -47,6 +48,18 @@ def choice_param(node: Node, name: str, default: str, choices: Sequence[str],
     if value not in choices:
         raise ValueError(f"parameter {name} must be one of {', '.join(choices)}, got {value!r}")
     return value
+
+
+def declare_scenario_streams(node: Node, scenario_help: str, run_help: str
+                             ) -> tuple[Any, int, int]:
+    """Declare ``scenario``, ``seed`` and ``run``; return the loaded scenario, seed and run."""
+    dp = node.declare_parameter
+    name = dp('scenario', 'mobile-s', describe(scenario_help, read_only=True)).value
+    seed = dp('seed', 0, describe('base seed of the random streams', lo=0, hi=2**31 - 1,
+                                  integer=True, read_only=True)).value
+    run = dp('run', 0, describe(run_help, lo=0, hi=2**31 - 1, integer=True,
+                                read_only=True)).value
+    return load_scenario(name), seed, run
 
 
 def run_node(factory: Callable[..., Node], args: Optional[list[str]] = None,

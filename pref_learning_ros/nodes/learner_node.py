@@ -22,14 +22,14 @@ from pref_learning_ros.bank import Bank, REGRET_FORMS
 from pref_learning_ros.experiment import run_streams
 from pref_learning_ros.learning import Learner, METHODS, Query
 from pref_learning_ros.model import Path
-from pref_learning_ros.scenario import load_scenario
 from pref_learning_ros.session import AnswerRejected, Session
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
 import yaml
 
-from .common import choice_param, describe, LATCHED, run_node, VOLATILE
+from .common import (choice_param, declare_scenario_streams, describe, LATCHED, run_node,
+                     VOLATILE)
 
 
 class LearnerNode(Node):
@@ -38,14 +38,10 @@ class LearnerNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('learner', **kwargs)
         dp = self.declare_parameter
-        name = dp('scenario', 'mobile-s', describe(
-            'bundled scenario name or scenario file (weight space, features, defaults)',
-            read_only=True)).value
-        self.scenario = scen = load_scenario(name)
-        self.seed = dp('seed', 0, describe('base seed of the random streams', lo=0,
-                                           hi=2**31 - 1, integer=True, read_only=True)).value
-        self.run = dp('run', 0, describe('run index: Ω is run_streams(seed, run).bank', lo=0,
-                                         hi=2**31 - 1, integer=True, read_only=True)).value
+        self.scenario, self.seed, self.run = declare_scenario_streams(
+            self, 'bundled scenario name or scenario file (weight space, features, defaults)',
+            'run index: Ω is run_streams(seed, run).bank')
+        scen = self.scenario
         self.bank_size = dp('bank_size', scen.bank_size, describe(
             '|Ω|, sampled weights in the bank', lo=2, hi=100000, integer=True,
             read_only=True)).value

@@ -21,14 +21,14 @@ from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.experiment import run_streams
 from pref_learning_ros.model import check_weights
-from pref_learning_ros.scenario import load_scenario
 from pref_learning_ros.terminal import side_by_side
 from pref_learning_ros.users import make_choice_model, SimulatedUser
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
 
-from .common import choice_param, describe, LATCHED, run_node, VOLATILE
+from .common import (choice_param, declare_scenario_streams, describe, LATCHED, run_node,
+                     VOLATILE)
 
 MODES = ('simulated', 'operator')
 USER_MODELS = ('logistic', 'pstep', 'deterministic')
@@ -42,14 +42,10 @@ class UserProxyNode(Node):
         super().__init__('user_proxy', **kwargs)
         dp = self.declare_parameter
         self.mode = choice_param(self, 'mode', 'simulated', MODES, 'who answers')
-        name = dp('scenario', 'mobile-s', describe(
-            'bundled scenario name or scenario file (features, weight space)',
-            read_only=True)).value
-        self.scenario = scen = load_scenario(name)
-        self.seed = dp('seed', 0, describe('base seed of the random streams', lo=0,
-                                           hi=2**31 - 1, integer=True, read_only=True)).value
-        self.run = dp('run', 0, describe('run index of the random streams', lo=0,
-                                         hi=2**31 - 1, integer=True, read_only=True)).value
+        self.scenario, self.seed, self.run = declare_scenario_streams(
+            self, 'bundled scenario name or scenario file (features, weight space)',
+            'run index of the random streams')
+        scen = self.scenario
         w_param = dp('true_weights', Parameter.Type.DOUBLE_ARRAY, describe(
             'hidden true weights (simulated); unset: drawn from run_streams(seed, run).user',
             read_only=True)).value
