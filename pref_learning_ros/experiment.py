@@ -23,7 +23,8 @@ from .users import make_choice_model, SimulatedUser
 
 METRICS = ('path_error', 'weight_error', 'easiness', 'normalised_path_error', 'open_regret')
 BANK_METHODS = ('regret', 'deterministic', 'random')       # learn over Ω with the p-model
-SAMPLE_METHODS = ('entropy', 'volume')                     # learn from MH samples over a pool
+# learn from MH samples: over a pool of pairs, or (sample-regret) by regret over the bank paths
+SAMPLE_METHODS = ('entropy', 'volume', 'sample-regret')
 ALL_METHODS = BANK_METHODS + SAMPLE_METHODS
 
 
@@ -81,12 +82,22 @@ def query_pool(scenario: Scenario, pair: int, bank: Bank) -> tuple[np.ndarray, n
 
 def make_learner(scenario: Scenario, cfg: SimulationConfig, pair: int, bank: Bank, p: float,
                  seed: int):
-    """Build the learner of ``cfg.method``: a bank ``Learner`` or an MH ``SampleLearner``."""
+    """
+    Build the learner of ``cfg.method``: a bank ``Learner`` or an MH ``SampleLearner``.
+
+    ``sample-regret`` asks pairs of the run's bank paths (the same trajectory set as
+    ``regret``) but learns from MH samples like ``entropy``: only the acquisition differs from
+    either.
+    """
+    space = scenario.weight_space
+    cone = space.cone if space.kind == 'cone' else None
+    if cfg.method == 'sample-regret':
+        return SampleLearner(None, None, scenario.sense, method='regret', cone=cone, seed=seed,
+                             paths=bank.features, form=cfg.form)
     if cfg.method in SAMPLE_METHODS:
         pool_a, pool_b = query_pool(scenario, pair, bank)
-        space = scenario.weight_space
-        return SampleLearner(pool_a, pool_b, scenario.sense, method=cfg.method,
-                             cone=space.cone if space.kind == 'cone' else None, seed=seed)
+        return SampleLearner(pool_a, pool_b, scenario.sense, method=cfg.method, cone=cone,
+                             seed=seed)
     return Learner(bank, p=p, form=cfg.form, method=cfg.method, seed=seed)
 
 

@@ -3,7 +3,8 @@
 import numpy as np
 from pref_learning_ros.entropy import (
     best_information_gain, information_gain, log_likelihood, mh_samples, MHSettings,
-    SampleLearner, volume_removal)
+    sample_regret_pair, SampleLearner, volume_removal)
+from pref_learning_ros.learning import NoQueryError
 from pref_learning_ros.model import Sense
 import pytest
 from scipy import stats
@@ -113,3 +114,87 @@ def test_sample_learner_answers_and_replays():
     np.testing.assert_array_equal(again.samples, learner.samples)
     with pytest.raises(ValueError):
         SampleLearner(a, b[:, :2], Sense.REWARD)
+
+
+def naive_sample_regret(paths, samples, log_w, sense, form):
+    """Eq. 13 over sample pairs by a double loop, with the regret written out per pair."""
+    s = int(sense)
+
+    def u(path, w):
+        return s * float(paths[path] @ w)
+
+    best = [max(range(len(paths)), key=lambda p: (u(p, w), -p)) for w in samples]
+
+    def r(a, b):                          # regret of P*(w_a) under w_b
+        ub, star = u(best[a], samples[b]), u(best[b], samples[b])
+        if form == 'excess':
+            return (star - ub) / abs(star)
+        return ub / star if s < 0 else 1 - ub / star
+
+    pi = np.exp(log_w - log_w.max())
+    top, arg = -np.inf, None
+    for a in range(len(samples)):
+        for b in range(a + 1, len(samples)):
+            if form == 'excess' and best[a] == best[b]:
+                continue
+            v = pi[a] * pi[b] * (r(a, b) + r(b, a))
+            if v > top:
+                top, arg = v, (best[a], best[b])
+    return arg, top
+
+
+@pytest.mark.parametrize('sense', [Sense.COST, Sense.REWARD])
+@pytest.mark.parametrize('form', ['excess', 'literal'])
+def test_sample_regret_matches_a_naive_loop(sense, form):
+    rng = np.random.default_rng(11)
+    for trial in range(5):
+        z = np.abs(rng.normal(size=(9, 3)))                # a front of trade-offs, all > 0
+        front = 2 * z / np.linalg.norm(z, axis=1, keepdims=True)
+        paths = front + 0.5 if sense is Sense.REWARD else 3.0 - front
+        samples = rng.uniform(0.05, 1.0, size=(30, 3))    # positive: optima of one sign
+        log_w = rng.normal(size=30) * 2
+        i, j, value, fb = sample_regret_pair(paths, samples, log_w, sense, form)
+        (ei, ej), expect = naive_sample_regret(paths, samples, log_w, sense, form)
+        assert not fb and (i, j) == (ei, ej)
+        assert value == pytest.approx(expect, rel=1e-12)
+
+
+def test_sample_regret_falls_back_to_the_closest_competitor():
+    paths = np.array([[0.0, 0.0], [1.0, 0.0], [0.9, 0.0], [1.0, 0.0], [-1.0, 0.0]])
+    samples = np.array([[1.0, 0.2], [0.8, -0.1], [0.5, 0.5]])   # all prefer path 1 (reward)
+    i, j, value, fb = sample_regret_pair(paths, samples, np.zeros(3), Sense.REWARD)
+    # path 3 is path 1 again, so the closest different path is 2
+    assert fb and (i, j) == (1, 2) and value == 0.0
+    with pytest.raises(NoQueryError):
+        sample_regret_pair(paths[[1, 3]], samples, np.zeros(3), Sense.REWARD)
+
+
+def test_sample_regret_learner_asks_bank_paths_and_replays():
+    rng = np.random.default_rng(5)
+    paths = rng.normal(size=(40, 4))
+    learner = SampleLearner(None, None, Sense.REWARD, method='regret', paths=paths, seed=2)
+    true_w = np.array([0.6, -0.2, 0.7, 0.3])
+    for _ in range(4):
+        q = learner.select()
+        fa, fb = learner.query_features(q)
+        assert q.i != q.j and not np.allclose(fa, fb)
+        np.testing.assert_array_equal(fa, paths[q.i])
+        learner.answer(q.id, 0 if fa @ true_w >= fb @ true_w else 1)
+    again = SampleLearner(None, None, Sense.REWARD, method='regret', paths=paths, seed=2,
+                          history=learner.history)
+    np.testing.assert_array_equal(again.samples, learner.samples)
+    assert again.select() == learner.select()
+    # bad input is refused and changes nothing
+    samples = learner.samples
+    with pytest.raises(ValueError):
+        learner.answer(learner.select().id, 2)
+    np.testing.assert_array_equal(learner.samples, samples)
+    with pytest.raises(ValueError):
+        SampleLearner(None, None, Sense.REWARD, method='regret', paths=paths[:1])
+    with pytest.raises(ValueError):
+        SampleLearner(None, None, Sense.REWARD, method='regret', paths=paths, form='ratio')
+    with pytest.raises(ValueError):
+        SampleLearner(None, None, Sense.REWARD, method='entropy')
+    bad = [type(h)(h.query_id, h.i, 99, h.choice) for h in learner.history[:1]]
+    with pytest.raises(ValueError):
+        SampleLearner(None, None, Sense.REWARD, method='regret', paths=paths, history=bad)

@@ -10,7 +10,8 @@ def scen():
     return load_scenario('mobile-s')
 
 
-@pytest.mark.parametrize('method', ['regret', 'deterministic', 'random', 'entropy', 'volume'])
+@pytest.mark.parametrize('method', ['regret', 'deterministic', 'random', 'entropy', 'volume',
+                                    'sample-regret'])
 def test_every_method_runs_with_the_same_user(scen, method):
     rec = run_once(scen, SimulationConfig(method=method, iterations=2, seed=5), run=4)
     assert rec['true_weights'] == true_weights(scen, 5, 4).tolist()
