@@ -1,6 +1,8 @@
 """
-Learning from MH posterior samples: the information-gain baseline ("Entropy", the paper's MEL),
-volume removal (spec §5.2–5.3), and maximum regret over the samples (an ablation, spec §13).
+Learn from MH posterior samples: information gain, volume removal, regret over the samples.
+
+Information gain is the paper's "Entropy" baseline (MEL) and volume removal a further one (spec
+§5.2–5.3); maximum regret over the samples is an ablation (spec §13).
 
 As in the published implementation the comparison uses: a logistic answer model, a uniform prior
 on the unit ball (intersected with the admissible cone where a scenario has one), a
