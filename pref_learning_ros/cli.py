@@ -107,7 +107,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     def bar(total: int, desc: str):
         return _progress(total, desc, not args.quiet)
 
-    res = reproduce(Path(args.out), quick=args.quick, jobs=jobs, envs=args.env, bar=bar)
+    res = reproduce(Path(args.out), quick=args.quick, jobs=jobs, envs=args.env, bar=bar,
+                    ablations=args.ablations)
     for env, r in res['environments'].items():
         s = r['summary']
         print(f"{env}: final mean path error regret {s['regret']['path_error']['mean'][-1]:.4f}"
@@ -211,6 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument('--quick', action='store_true', help='a small version (CI)')
     rp.add_argument('--jobs', type=int, default=0, help='worker processes (0: all cores)')
     rp.add_argument('--env', action='append', help='environment (repeatable; default all)')
+    rp.add_argument('--ablations', action='store_true',
+                    help='also run sample-regret, regret-literal and random on the same users')
     rp.add_argument('--quiet', action='store_true', help='no progress bars')
     rp.set_defaults(func=cmd_reproduce)
 

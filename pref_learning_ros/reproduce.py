@@ -3,8 +3,10 @@
 
 Each (environment, method) learning experiment runs in chunks of runs whose records are cached
 as JSON under ``<out>/cache`` (keyed by every setting), so an interrupted reproduction resumes
-where it stopped. Figures are PNG (matplotlib, imported only here), numbers go to
-``results.json`` and the comparison with the paper to ``report.md``.
+where it stopped; the generalisation results are cached the same way. ``--ablations`` adds
+runs of further methods on the same users (regret on MH samples, the paper-literal regret form,
+random queries) and a table and figure of them. Figures are PNG (matplotlib, imported only
+here), numbers go to ``results.json`` and the comparison with the paper to ``report.md``.
 """
 
 from __future__ import annotations
@@ -27,6 +29,12 @@ from .scenario import load_scenario, Scenario, ScenarioError
 
 CACHE_VERSION = 2   # bump when run records change shape
 METHODS = ('regret', 'entropy')
+# label: the SimulationConfig fields that differ from the default regret run
+ABLATIONS = {
+    'sample-regret': {'method': 'sample-regret'},      # eq. 13 on MH samples (spec §13)
+    'regret-literal': {'method': 'regret', 'form': 'literal'},   # the paper's printed ratios
+    'random': {'method': 'random'},                    # random distinct pairs, p-model belief
+}
 
 
 @dataclass(frozen=True)
@@ -109,6 +117,23 @@ def learning_records(scen: Scenario, cfg: SimulationConfig, rc: ReproConfig, cac
         os.replace(tmp, f)
         records.extend(chunk)
     return records
+
+
+def cached(cache: FsPath, name: str, key: Any, compute: Callable[[], dict[str, Any]]
+           ) -> dict[str, Any]:
+    """Return ``compute()``, stored as ``<cache>/<name>-<key>.json`` and read back next time."""
+    cache.mkdir(parents=True, exist_ok=True)
+    f = cache / f'{name}-{_key(key)}.json'
+    if f.is_file():
+        try:
+            return json.loads(f.read_text())
+        except ValueError:
+            pass                                       # a torn file: recompute
+    value = compute()
+    tmp = f.with_suffix('.tmp')
+    tmp.write_text(json.dumps(value))
+    os.replace(tmp, f)
+    return value
 
 
 def significance(a: np.ndarray, b: np.ndarray) -> list[float]:
@@ -354,6 +379,25 @@ def plot_learning(env: str, runs: dict[str, list[dict]], out: FsPath) -> list[st
     return [f3.name, f4.name]
 
 
+def plot_ablations(env: str, curves: dict[str, dict[str, Any]], out: FsPath) -> str:
+    """Mean and median path error per iteration of every method run on ``env``."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, stat in zip(axes, ('mean', 'median')):
+        for label, c in curves.items():
+            y = c['path_error'][stat]
+            ax.plot(range(1, len(y) + 1), y, marker='o', markersize=3, label=label)
+        ax.set_xlabel('iteration')
+        ax.set_ylabel(f'{stat} path error')
+        ax.set_title(f'{env}: {stat} path error, every method')
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    f = out / f'ablations_{env}.png'
+    fig.savefig(f, dpi=110)
+    plt.close(fig)
+    return f.name
+
+
 def plot_generalisation(env: str, gen: dict[str, Any], out: FsPath) -> str:
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -387,21 +431,40 @@ def _median_zero_by(median: list[float]) -> Optional[int]:
     return None
 
 
+def _learn(scen: Scenario, label: str, fields: dict[str, Any], rc: ReproConfig, out: FsPath,
+           jobs: int, bar: Callable[[int, str], tuple[Callable, Callable]]
+           ) -> tuple[list[dict[str, Any]], float]:
+    cfg = SimulationConfig(runs=rc.runs, iterations=rc.iterations, seed=rc.seed, **fields)
+    update, close = bar(rc.runs, f'{scen.name}/{label}')
+    t = time.perf_counter()
+    try:
+        records = learning_records(scen, cfg, rc, out / 'cache', jobs, update)
+    finally:
+        close()
+    return records, time.perf_counter() - t
+
+
+def ablation_summary(records: list[dict[str, Any]], regret: list[dict[str, Any]],
+                     iterations: int) -> dict[str, Any]:
+    """One ablation's learning curve, with a Mann–Whitney p against the regret runs."""
+    s = summarise(records, iterations)
+    pe = np.array([r['path_error'] for r in records])
+    return {'path_error': s['path_error'], 'weight_error': s['weight_error'],
+            'normalised_path_error': s['normalised_path_error'],
+            'easiness_mean': s['easiness_mean'], 'fallback_queries': s['fallback_queries'],
+            'median_zero_by': _median_zero_by(s['path_error']['median']),
+            'p_vs_regret': significance(pe, np.array([r['path_error'] for r in regret]))}
+
+
 def run_environment(env: str, rc: ReproConfig, out: FsPath, jobs: int,
-                    bar: Callable[[int, str], tuple[Callable, Callable]]) -> dict[str, Any]:
+                    bar: Callable[[int, str], tuple[Callable, Callable]],
+                    ablations: bool = False) -> dict[str, Any]:
     scen = load_scenario(env)
     runs: dict[str, list[dict]] = {}
     timing = {}
     for method in METHODS:
-        cfg = SimulationConfig(method=method, runs=rc.runs, iterations=rc.iterations,
-                               seed=rc.seed)
-        update, close = bar(rc.runs, f'{env}/{method}')
-        t = time.perf_counter()
-        try:
-            runs[method] = learning_records(scen, cfg, rc, out / 'cache', jobs, update)
-        finally:
-            close()
-        timing[method] = time.perf_counter() - t
+        runs[method], timing[method] = _learn(scen, method, {'method': method}, rc, out, jobs,
+                                              bar)
     summary = {m: summarise(r, rc.iterations) for m, r in runs.items()}
     pe = {m: np.array([x['path_error'] for x in r]) for m, r in runs.items()}
     we = {m: np.array([x['weight_error'] for x in r]) for m, r in runs.items()}
@@ -413,11 +476,14 @@ def run_environment(env: str, rc: ReproConfig, out: FsPath, jobs: int,
         'figures': plot_learning(env, runs, out),
     }
     t = time.perf_counter()
+    gen_key = [env, scen.source, asdict(rc), GEN_PLANNER]
     if env in DRIVER_ENVS:
-        res['generalisation'] = generalisation_scenarios(scen, rc, jobs)
+        res['generalisation'] = cached(out / 'cache', f'{env}-generalisation', gen_key,
+                                       lambda: generalisation_scenarios(scen, rc, jobs))
         res['generalisation_learned'] = {}
     else:
-        res['generalisation'] = generalisation_pairs(scen, rc)
+        res['generalisation'] = cached(out / 'cache', f'{env}-generalisation', gen_key,
+                                       lambda: generalisation_pairs(scen, rc))
         res['generalisation_learned'] = {m: generalisation_learned(scen, r)
                                          for m, r in runs.items()}
     res['figures'].append(plot_generalisation(env, res['generalisation'], out))
@@ -429,6 +495,16 @@ def run_environment(env: str, rc: ReproConfig, out: FsPath, jobs: int,
         res['seconds']['figure2'] = time.perf_counter() - t
     res['regret_median_zero_by'] = _median_zero_by(summary['regret']['path_error']['median'])
     res['entropy_median_zero_by'] = _median_zero_by(summary['entropy']['path_error']['median'])
+    if ablations:
+        res['ablations'] = {}
+        res['ablation_seconds'] = {}
+        curves = {m: summary[m] for m in METHODS}
+        for label, fields in ABLATIONS.items():
+            recs, res['ablation_seconds'][label] = _learn(scen, label, fields, rc, out, jobs,
+                                                          bar)
+            res['ablations'][label] = ablation_summary(recs, runs['regret'], rc.iterations)
+            curves[label] = res['ablations'][label]
+        res['figures'].append(plot_ablations(env, curves, out))
     return res
 
 
@@ -517,18 +593,53 @@ def write_report(results: dict[str, Any], rc: ReproConfig, out: FsPath) -> FsPat
             lines += [f'Acceptance band (spec §10): Regret median 0 by k ≤ 7: '
                       f'**{"yes" if ok1 else "no"}**; Regret final mean below Entropy\'s: '
                       f'**{"yes" if ok2 else "no"}**.', '']
+        if 'ablations' in res:
+            lines += ablation_lines(s, res['ablations'], rc)
         lines += [f'![{f}]({f})' for f in res['figures']] + ['']
     seconds = {e: r['seconds'] for e, r in results['environments'].items()}
-    lines += ['Seconds per part: ' + json.dumps(seconds), '']
+    main = sum(sum(v.values()) for v in seconds.values())
+    lines += [f"Time for the paper's experiments: {main / 60:.1f} min (runs, generalisation and "
+              'Fig. 2; chunks read back from the cache count their reading time only). '
+              'Seconds per part: ' + json.dumps({e: {k: round(x, 1) for k, x in v.items()}
+                                                 for e, v in seconds.items()}), '']
+    abl = {e: r['ablation_seconds'] for e, r in results['environments'].items()
+           if 'ablation_seconds' in r}
+    if abl:
+        total = sum(sum(v.values()) for v in abl.values())
+        lines += [f'Ablations took a further {total / 60:.1f} min: '
+                  + json.dumps({e: {k: round(x, 1) for k, x in v.items()}
+                                for e, v in abl.items()}), '']
     f = out / 'report.md'
     f.write_text('\n'.join(lines))
     return f
 
 
+def ablation_lines(s: dict[str, Any], abl: dict[str, Any], rc: ReproConfig) -> list[str]:
+    """Tabulate every method run on one environment, ablations included, for the report."""
+    rows = {'regret': s['regret'], 'entropy': s['entropy'], **abl}
+    lines = ['Ablations on the same users (spec §13): `sample-regret` asks the pair of bank paths '
+             'of maximum eq. 13 regret over the MH samples and learns like Entropy; '
+             "`regret-literal` uses the paper's printed ratios and masks only i = j; `random` "
+             'asks random distinct bank pairs. p: two-sided Mann–Whitney U of the final path '
+             'error against Regret.', '',
+             '| method | final mean path error | final median | median 0 from k | '
+             'final min-normalised | final weight error | mean easiness | p vs Regret |',
+             '|---|---|---|---|---|---|---|---|']
+    for label, c in rows.items():
+        mz = _median_zero_by(c['path_error']['median'])
+        p = _fmt(c['p_vs_regret'][-1], 2) if 'p_vs_regret' in c else '–'
+        lines.append(f'| {label} | {_fmt(c["path_error"]["mean"][-1])} | '
+                     f'{_fmt(c["path_error"]["median"][-1])} | {mz or "never"} | '
+                     f'{_fmt(c["normalised_path_error"]["mean"][-1])} | '
+                     f'{_fmt(c["weight_error"]["mean"][-1])} | {_fmt(c["easiness_mean"])} | '
+                     f'{p} |')
+    return lines + ['']
+
+
 def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
               envs: Optional[list[str]] = None,
-              bar: Optional[Callable[[int, str], tuple[Callable, Callable]]] = None
-              ) -> dict[str, Any]:
+              bar: Optional[Callable[[int, str], tuple[Callable, Callable]]] = None,
+              ablations: bool = False) -> dict[str, Any]:
     """Run every experiment we can on this machine and write figures, JSON and the report."""
     rc = QUICK if quick else FULL
     out.mkdir(parents=True, exist_ok=True)
@@ -541,7 +652,7 @@ def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
                                 'extended-driver')
     results = {'config': asdict(rc), 'quick': quick, 'environments': {}}
     for env in envs:
-        results['environments'][env] = run_environment(env, rc, out, jobs, bar)
+        results['environments'][env] = run_environment(env, rc, out, jobs, bar, ablations)
     (out / 'results.json').write_text(json.dumps(results, indent=1, sort_keys=True))
     write_report(results, rc, out)
     return results

@@ -23,8 +23,10 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path, capsys):
     assert len(env['summary']['entropy']['path_error']['mean']) == 3
 
     # an interrupted run: one chunk lost, another torn mid-write; both are recomputed
-    chunks = sorted((out / 'cache').glob('*.json'))
+    chunks = sorted(list((out / 'cache').glob('mobile-s-regret-*.json'))
+                    + list((out / 'cache').glob('mobile-s-entropy-*.json')))
     assert len(chunks) == 4                                  # 2 methods x 2 chunks of 3 runs
+    assert len(list((out / 'cache').glob('mobile-s-generalisation-*.json'))) == 1
     chunks[0].unlink()
     chunks[1].write_text('[{"run": ')
     assert main(QUICK + ['--out', str(out)]) == 0
@@ -32,3 +34,18 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path, capsys):
     for m in ('regret', 'entropy'):
         assert (again['environments']['mobile-s']['summary'][m]
                 == env['summary'][m])
+
+
+def test_reproduce_quick_with_ablations(tmp_path):
+    out = tmp_path / 'rep'
+    assert main(QUICK + ['--out', str(out), '--ablations']) == 0
+    env = json.loads((out / 'results.json').read_text())['environments']['mobile-s']
+    assert set(env['ablations']) == {'sample-regret', 'regret-literal', 'random'}
+    for label, a in env['ablations'].items():
+        assert len(a['path_error']['mean']) == 3 and len(a['p_vs_regret']) == 3
+        assert all(0.0 <= p <= 1.0 for p in a['p_vs_regret'])
+        assert 0.5 <= a['easiness_mean'] <= 1.0
+    assert (out / 'ablations_mobile-s.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    report = (out / 'report.md').read_text()
+    for label in ('| sample-regret |', '| regret-literal |', '| random |', 'Ablations took'):
+        assert label in report
