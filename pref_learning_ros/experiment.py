@@ -101,6 +101,20 @@ def make_learner(scenario: Scenario, cfg: SimulationConfig, pair: int, bank: Ban
     return Learner(bank, p=p, form=cfg.form, method=cfg.method, seed=seed)
 
 
+def worst_utility(scenario: Scenario, u_bank: np.ndarray, w_u: np.ndarray) -> float:
+    """
+    Return the worst utility the min-normalised path error divides by (spec §2.2).
+
+    Over the scenario's look-up pool of random trajectories where it has one (Driver), and over
+    the bank's paths in any case, so the error stays in [0, 1] for every path the learner shows.
+    """
+    worst = float(u_bank.min())
+    pool = scenario.pool() if hasattr(scenario, 'pool') else None
+    if pool is not None:
+        worst = min(worst, float(utility(pool.features, w_u, scenario.sense).min()))
+    return worst
+
+
 def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, Any]:
     """One run of Algorithm 1; returns its record (true weights, pairs, answers, errors)."""
     st = run_streams(cfg.seed, run)
@@ -117,7 +131,7 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int) -> dict[str, A
         bank = build_bank(scenario, pair, scenario.weight_space.sample(st.bank, n_bank))
     u_bank = utility(bank.features, w_u, sense)
     u_star = max(planner.optimal_path(w_u).utility(w_u, sense), float(u_bank.max()))
-    u_min = float(u_bank.min())
+    u_min = worst_utility(scenario, u_bank, w_u)
     learner = make_learner(scenario, cfg, pair, bank, p, st.selector_seed)
     metrics = METRICS if cfg.method in BANK_METHODS else METRICS[:-1]
     user = SimulatedUser(w_u, sense, make_choice_model(cfg.user_model, cfg.temperature, p),

@@ -27,7 +27,7 @@ from .metrics import path_error, weight_error
 from .model import utility
 from .scenario import load_scenario, Scenario, ScenarioError
 
-CACHE_VERSION = 2   # bump when run records change shape
+CACHE_VERSION = 3   # bump when run records change (3: normalised error over the pool)
 METHODS = ('regret', 'entropy')
 # label: the SimulationConfig fields that differ from the default regret run
 ABLATIONS = {

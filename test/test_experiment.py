@@ -27,3 +27,19 @@ def test_run_streams_are_independent_per_run_and_seed():
     x = a.user.random()
     assert x != b.user.random() and x != c.user.random()
     assert run_streams(0, 1).user.random() == x
+
+
+def test_worst_utility_takes_the_look_up_pool_when_there_is_one(scen):
+    import types
+
+    import numpy as np
+    from pref_learning_ros.experiment import worst_utility
+    from pref_learning_ros.model import Sense
+    w = np.array([1.0, 0.5])
+    u_bank = np.array([0.2, 0.9])
+    pool = types.SimpleNamespace(features=np.array([[0.1, 0.1], [-1.0, 0.2], [3.0, 0.0]]))
+    driver_like = types.SimpleNamespace(pool=lambda: pool, sense=Sense.REWARD)
+    assert worst_utility(driver_like, u_bank, w) == -0.9          # the pool's worst, 1·-1 + .5·.2
+    no_pool = types.SimpleNamespace(pool=lambda: None, sense=Sense.REWARD)
+    assert worst_utility(no_pool, u_bank, w) == 0.2
+    assert not hasattr(scen, 'pool')                             # Mobile-S: the bank's worst
