@@ -431,6 +431,25 @@ def _median_zero_by(median: list[float]) -> Optional[int]:
     return None
 
 
+CONVERGED = 0.01     # a run counts as converged at k when its path error is below this
+
+
+def setup_of(scen: Scenario, records: list[dict[str, Any]]) -> dict[str, Any]:
+    """Collect the set-up figures the paper states (spec §10 items 3–7) as this run has them."""
+    by_pair: dict[int, list[int]] = {}
+    for r in records:
+        by_pair.setdefault(r['start_goal'], []).append(r['distinct_paths'])
+    n = np.array([r['distinct_paths'] for r in records])
+    return {'p': scen.p, 'bank_size': scen.bank_size, 'dim': scen.dim,
+            'start_goal_pairs': len(getattr(scen, 'start_goal_pairs', (0,))),
+            'area_features': (sum(1 for f in scen.feature_names if f != 'time')
+                              if hasattr(scen, 'lattice') else None),
+            'distinct_paths': {str(k): [int(min(v)), int(max(v))]
+                               for k, v in sorted(by_pair.items())},
+            'entropy_pool': int(getattr(scen, 'entropy_pairs', 0))
+            or float(np.mean(n * (n - 1) / 2))}
+
+
 def _learn(scen: Scenario, label: str, fields: dict[str, Any], rc: ReproConfig, out: FsPath,
            jobs: int, bar: Callable[[int, str], tuple[Callable, Callable]]
            ) -> tuple[list[dict[str, Any]], float]:
@@ -474,6 +493,8 @@ def run_environment(env: str, rc: ReproConfig, out: FsPath, jobs: int,
         'p_weight_error': significance(we['regret'], we['entropy']),
         'seconds': timing,
         'figures': plot_learning(env, runs, out),
+        'setup': setup_of(scen, runs['regret']),
+        'converged_share': {m: (pe[m] < CONVERGED).mean(axis=0).tolist() for m in METHODS},
     }
     t = time.perf_counter()
     gen_key = [env, scen.source, asdict(rc), GEN_PLANNER]
@@ -512,11 +533,174 @@ def _fmt(x: Optional[float], nd: int = 3) -> str:
     return '–' if x is None or (isinstance(x, float) and np.isnan(x)) else f'{x:.{nd}f}'
 
 
+def _ks(flags: list[bool]) -> str:
+    ks = [str(k + 1) for k, f in enumerate(flags) if f]
+    return ', '.join(ks) if ks else 'none'
+
+
+def _at(values: Optional[list[float]], k: int, scale: float = 1.0, nd: int = 3) -> str:
+    """Format iteration ``k`` (1-based) of a curve, or '–' if the run was shorter."""
+    return '–' if not values or k > len(values) else _fmt(scale * values[k - 1], nd)
+
+
+def _yes(ok: Optional[bool]) -> str:
+    return '–' if ok is None else ('**yes**' if ok else '**no**')
+
+
+def paper_table(results: dict[str, Any], rc: ReproConfig) -> list[str]:
+    """
+    Each of the paper's numbers (spec §10, items 1–22) beside ours, with the band verdict.
+
+    Orderings are judged per iteration on the median path error; "converged" is a path error
+    below ``CONVERGED``. An item whose environment was not run shows '–'.
+    """
+    envs = results['environments']
+    rows: list[tuple[str, str, str, str, Optional[bool]]] = []
+
+    def get(env: str) -> Optional[dict[str, Any]]:
+        return envs.get(env)
+
+    def curve(res, m, metric='path_error', stat='median'):
+        return res['summary'][m][metric][stat]
+
+    setups = {e: r.get('setup', {}) for e, r in envs.items()}
+    any_setup = next(iter(setups.values()), {})
+    rows.append(('1', 'iterations per run', '10', str(rc.iterations), rc.iterations == 10))
+    rows.append(('2', 'repetitions', '200', str(rc.runs), rc.runs == 200))
+    rows.append(('3', "p of the learner's model", '0.85', str(any_setup.get('p', '–')),
+                 None if 'p' not in any_setup else any_setup['p'] == 0.85))
+    rows.append(('4', 'Regret bank: weights / ordered pairs', '200 / 40,000',
+                 f"{any_setup.get('bank_size', '–')} / "
+                 f"{any_setup.get('bank_size', 0) ** 2:,} (per run, from a larger bank)",
+                 None if 'bank_size' not in any_setup else any_setup['bank_size'] == 200))
+    pools = [f'{e}: {setups[e]["entropy_pool"]:,}' for e in DRIVER_ENVS
+             if 'entropy_pool' in setups.get(e, {})]
+    rows.append(('5', 'Entropy pool (Driver, Extended)', '500,000 random pairs',
+                 '; '.join(pools) or '–', None))
+    mob = setups.get('mobile-s', {})
+    if mob:
+        dp = mob['distinct_paths']
+        lo, hi = min(v[0] for v in dp.values()), max(v[1] for v in dp.values())
+        rows.append(('6', 'Mobile: areas / d / start–goal pairs / distinct paths per pair',
+                     '18 / 19 / 3 / 5–32', f"{mob['area_features']} / {mob['dim']} / "
+                     f"{mob['start_goal_pairs']} / {lo}–{hi} (Mobile-S substitute map)",
+                     lo >= 5 and hi <= 32))
+    dims = [str(setups[e]['dim']) for e in DRIVER_ENVS if 'dim' in setups.get(e, {})]
+    rows.append(('7', 'dimensions Driver / Extended', '4 / 10 (or 12)', ' / '.join(dims) or '–',
+                 None))
+    d = get('driver')
+    rows.append(('8', 'Fig. 2 sample size', '3000',
+                 str(rc.fig2_weights) if d and 'figure2' in d else '–', None))
+    if d:
+        r, e = curve(d, 'regret'), curve(d, 'entropy')
+        lower = [a < b for a, b in zip(r, e)]
+        sig = [p < 0.05 for p in d['p_path_error']]
+        ok = sum(lower[1:8]) >= 5
+        rows.append(('9', 'Driver path error', 'Regret better at k = 2–8, Entropy slightly '
+                     'better at 9–10, "overall equally well"',
+                     f'Regret median lower at k = {_ks(lower)}; Entropy lower at '
+                     f'k = {_ks([b < a for a, b in zip(r, e)])}; Mann–Whitney p < 0.05 at '
+                     f'k = {_ks(sig)}', ok))
+        wr, we = curve(d, 'regret', 'weight_error', 'mean'), curve(d, 'entropy', 'weight_error',
+                                                                   'mean')
+        rows.append(('10', 'Driver weight error', 'Entropy lower, smaller deviations',
+                     f'final mean Regret {wr[-1]:.3f}, Entropy {we[-1]:.3f}; p = '
+                     f"{d['p_weight_error'][-1]:.2g}", we[-1] < wr[-1]))
+    x = get('extended-driver')
+    if x:
+        r, e = curve(x, 'regret'), curve(x, 'entropy')
+        rm, em = curve(x, 'regret', stat='mean'), curve(x, 'entropy', stat='mean')
+        ok = all(a <= b for a, b in zip(r[3:], e[3:])) and all(a <= b for a, b in
+                                                               zip(rm[3:], em[3:]))
+        conv = x.get('converged_share', {}).get('regret')
+        rows.append(('11', 'Extended path error', 'Entropy better at k = 1–3, final median '
+                     '≈ 0.05 (upper quartile to ≈ 0.2); Regret lower mean and median from '
+                     'k = 4, ≈ 0 at k = 8 with 75 % converged',
+                     f'Entropy final median {e[-1]:.3f}, q75 '
+                     f"{x['summary']['entropy']['path_error']['q75'][-1]:.3f}; Regret at k = 8 "
+                     f'median {_at(r, 8)}, mean {_at(rm, 8)}, {_at(conv, 8, 100, 0)} % converged'
+                     + f'; Regret median lower at k = {_ks([a < b for a, b in zip(r, e)])}',
+                     ok))
+        wr = curve(x, 'regret', 'weight_error', 'mean')
+        we = curve(x, 'entropy', 'weight_error', 'mean')
+        rows.append(('12', 'Extended weight error', 'both make limited progress',
+                     f'mean from k = 1 to 10: Regret {wr[0]:.3f} → {wr[-1]:.3f}, Entropy '
+                     f'{we[0]:.3f} → {we[-1]:.3f}', None))
+    m = get('mobile-s')
+    if m:
+        conv = m.get('converged_share', {})
+        rm, em = curve(m, 'regret', stat='mean'), curve(m, 'entropy', stat='mean')
+        ok = (m['regret_median_zero_by'] is not None and m['regret_median_zero_by'] <= 7
+              and rm[-1] < em[-1])
+        rows.append(('13', 'Mobile path error', 'Regret: nearly all converged after 5 '
+                     'iterations, mean ≈ 0.05; Entropy: median 0 at k = 8, mean ≈ 0.15',
+                     f"Regret {_at(conv.get('regret'), 5, 100, 0)} % converged at k = 5, "
+                     f"median 0 from k = {m['regret_median_zero_by'] or 'never'}, final mean "
+                     f'{rm[-1]:.3f}; Entropy median 0 from k = '
+                     f"{m['entropy_median_zero_by'] or 'never'}, final mean {em[-1]:.3f}", ok))
+        wr = curve(m, 'regret', 'weight_error', 'mean')
+        we = curve(m, 'entropy', 'weight_error', 'mean')
+        rows.append(('14', 'Mobile weight error', 'no difference, both poor',
+                     f'final mean Regret {wr[-1]:.3f}, Entropy {we[-1]:.3f}; p = '
+                     f"{m['p_weight_error'][-1]:.2g}", m['p_weight_error'][-1] >= 0.05))
+    for item, env, paper in (('15', 'driver', (0.94, 0.84)),
+                             ('17', 'extended-driver', (0.96, 0.92)),
+                             ('18', 'mobile-s', (0.99, 0.99))):
+        res = get(env)
+        if not res:
+            continue
+        ours = (res['summary']['regret']['easiness_mean'],
+                res['summary']['entropy']['easiness_mean'])
+        rows.append((item, f'{env}: mean easiness, Regret / Entropy',
+                     f'{paper[0]} / {paper[1]}', f'{ours[0]:.3f} / {ours[1]:.3f}',
+                     all(abs(a - b) <= 0.04 for a, b in zip(ours, paper))))
+        if env == 'driver':
+            er = curve(res, 'regret', 'easiness')
+            ee = curve(res, 'entropy', 'easiness')
+            mr = curve(res, 'regret', 'easiness', 'mean')
+            rows.append(('16', 'Driver easiness per iteration', 'Entropy median 0.9 by k = 3; '
+                         'Regret median higher at every k, mean dips at k = 4, 8, 10',
+                         f'Entropy median at k = 3: {_at(ee, 3)}; Regret median higher at '
+                         f'k = {_ks([a > b for a, b in zip(er, ee)])}; Regret mean '
+                         + ' '.join(f'{v:.2f}' for v in mr), all(a > b for a, b in zip(er, ee))))
+    for item, env, paper in (('19', 'driver', 'path 0.92, weight 0.28'),
+                             ('20', 'extended-driver', 'path 0.80, weight 0.27')):
+        res = get(env)
+        if not res:
+            continue
+        g = res['generalisation']
+        tw, tp = np.array(g['train_weight_error']), np.array(g['test_path_error_mean'])
+        small = tp[tw <= 0.01]
+        extra = (f'; training weight error ≤ 0.01: mean test path error {small.mean():.3f} '
+                 f'({small.size} estimates)' if small.size and item == '19' else '')
+        rows.append((item, f'{env}: Pearson r train → test', paper,
+                     f"path {g['path_r_mean']:.2f}, weight {g['weight_r_mean']:.2f}{extra}",
+                     g['path_r_mean'] >= 0.7 and g['weight_r_mean'] <= 0.45))
+    if m:
+        g = m['generalisation']
+        rows.append(('21', 'Mobile: Pearson r train → test', 'no correlation for either metric',
+                     f"path {g['path_r_mean']:.2f}, weight {g['weight_r_mean']:.2f}",
+                     abs(g['path_r_mean']) < 0.3 and abs(g['weight_r_mean']) < 0.3))
+    rows.append(('22', 'generalisation set-up', '40 users × 200 estimates; 1 training + 5 test '
+                 'cases', f'{rc.gen_users} users × {rc.gen_estimates_driver} estimates (Driver, '
+                 f'Extended) or {rc.gen_estimates} (Mobile-S: train on one start–goal pair, '
+                 'test on the other two)', None))
+    lines = ["## The paper's numbers beside ours (spec §10)", '',
+             '| # | quantity | paper | ours | agrees |', '|---|---|---|---|---|']
+    lines += [f'| {a} | {b} | {c} | {d_} | {_yes(ok)} |' for a, b, c, d_, ok in rows]
+    lines += ['', 'Orderings are read from the per-iteration median path error (item 9: Regret '
+              "lower at ≥ 5 of k = 2–8; item 11: Regret mean and median ≤ Entropy's at every "
+              f'k ≥ 4); "converged" is a path error below {CONVERGED}; "no correlation" is '
+              '|r| < 0.3. Easiness must be within ±0.04 of the paper.', '']
+    return lines
+
+
 def write_report(results: dict[str, Any], rc: ReproConfig, out: FsPath) -> FsPath:
     lines = ['# Reproduction report', '',
              f'{rc.runs} runs × {rc.iterations} iterations per method, seed {rc.seed}; the same '
              'users (true weights, start–goal pairs, Ω) for every method. Generated by '
              '`pref-learning reproduce`.', '']
+    lines += paper_table(results, rc)
     for env, res in results['environments'].items():
         s = res['summary']
         lines += [f'## {env}', '']

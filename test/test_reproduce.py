@@ -17,6 +17,11 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path, capsys):
         assert (out / f).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     report = (out / 'report.md').read_text()
     assert '| k | Regret mean |' in report and 'Pearson r' in report
+    # the spec §10 table: every item that Mobile-S alone can answer, each with a verdict
+    assert "## The paper's numbers beside ours" in report
+    for item in ('| 1 |', '| 6 |', '| 13 |', '| 14 |', '| 18 |', '| 21 |', '| 22 |'):
+        assert item in report
+    assert '| 6 | Mobile: areas / d / start–goal pairs' in report and '/ 19 / 3 /' in report
     first = json.loads((out / 'results.json').read_text())
     env = first['environments']['mobile-s']
     assert len(env['p_path_error']) == 3
