@@ -811,7 +811,7 @@ def ablation_lines(s: dict[str, Any], abl: dict[str, Any], rc: ReproConfig) -> l
              '|---|---|---|---|---|---|---|---|']
     for label, c in rows.items():
         mz = _median_zero_by(c['path_error']['median'])
-        p = _fmt(c['p_vs_regret'][-1], 2) if 'p_vs_regret' in c else '–'
+        p = f"{c['p_vs_regret'][-1]:.2g}" if 'p_vs_regret' in c else '–'
         lines.append(f'| {label} | {_fmt(c["path_error"]["mean"][-1])} | '
                      f'{_fmt(c["path_error"]["median"][-1])} | {mz or "never"} | '
                      f'{_fmt(c["normalised_path_error"]["mean"][-1])} | '
