@@ -17,7 +17,7 @@ import json
 import os
 from pathlib import Path as FsPath
 import time
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 from scipy import stats
@@ -96,44 +96,40 @@ def learning_records(scen: Scenario, cfg: SimulationConfig, rc: ReproConfig, cac
                      jobs: int, progress: Optional[Callable[[int], None]] = None
                      ) -> list[dict[str, Any]]:
     """All runs of one experiment, computed chunk by chunk and cached on disk."""
-    cache.mkdir(parents=True, exist_ok=True)
     records: list[dict[str, Any]] = []
     for lo in range(0, cfg.runs, rc.chunk):
         ids = list(range(lo, min(lo + rc.chunk, cfg.runs)))
-        f = cache / f'{scen.name}-{cfg.method}-{_key(asdict(cfg), scen.source, ids)}.json'
-        if f.is_file():
-            try:
-                chunk = json.loads(f.read_text())
-                if [r['run'] for r in chunk] == ids:
-                    records.extend(chunk)
-                    if progress:
-                        progress(len(ids))
-                    continue
-            except (ValueError, KeyError, TypeError):
-                pass                                   # a torn or foreign file: recompute
-        chunk = run_records(scen, cfg, ids, jobs, progress)
-        tmp = f.with_suffix('.tmp')
-        tmp.write_text(json.dumps(chunk))
-        os.replace(tmp, f)
+        chunk, hit = cached(cache, f'{scen.name}-{cfg.method}', (asdict(cfg), scen.source, ids),
+                            lambda: run_records(scen, cfg, ids, jobs, progress),
+                            check=lambda c: [r['run'] for r in c] == ids)
+        if hit and progress:
+            progress(len(ids))
         records.extend(chunk)
     return records
 
 
-def cached(cache: FsPath, name: str, key: Any, compute: Callable[[], dict[str, Any]]
-           ) -> dict[str, Any]:
-    """Return ``compute()``, stored as ``<cache>/<name>-<key>.json`` and read back next time."""
+def cached(cache: FsPath, name: str, parts: Sequence[Any], compute: Callable[[], Any],
+           check: Callable[[Any], bool] = lambda value: True) -> tuple[Any, bool]:
+    """
+    Return ``(compute(), False)``, stored as ``<cache>/<name>-<key of parts>.json``.
+
+    The next call reads the file back instead and returns ``(value, True)``, unless the file is
+    torn or foreign (unreadable, or ``check`` refuses it), in which case it is recomputed.
+    """
     cache.mkdir(parents=True, exist_ok=True)
-    f = cache / f'{name}-{_key(key)}.json'
+    f = cache / f'{name}-{_key(*parts)}.json'
     if f.is_file():
         try:
-            return json.loads(f.read_text())
-        except ValueError:
-            pass                                       # a torn file: recompute
+            value = json.loads(f.read_text())
+            if check(value):
+                return value, True
+        except (ValueError, KeyError, TypeError):
+            pass                                       # a torn or foreign file: recompute
     value = compute()
     tmp = f.with_suffix('.tmp')
     tmp.write_text(json.dumps(value))
     os.replace(tmp, f)
-    return value
+    return value, False
 
 
 def significance(a: np.ndarray, b: np.ndarray) -> list[float]:
@@ -441,7 +437,7 @@ def setup_of(scen: Scenario, records: list[dict[str, Any]]) -> dict[str, Any]:
         by_pair.setdefault(r['start_goal'], []).append(r['distinct_paths'])
     n = np.array([r['distinct_paths'] for r in records])
     return {'p': scen.p, 'bank_size': scen.bank_size, 'dim': scen.dim,
-            'start_goal_pairs': len(getattr(scen, 'start_goal_pairs', (0,))),
+            'start_goal_pairs': len(scen.start_goal_pairs),
             'area_features': (sum(1 for f in scen.feature_names if f != 'time')
                               if hasattr(scen, 'lattice') else None),
             'distinct_paths': {str(k): [int(min(v)), int(max(v))]
@@ -499,12 +495,12 @@ def run_environment(env: str, rc: ReproConfig, out: FsPath, jobs: int,
     t = time.perf_counter()
     gen_key = [env, scen.source, asdict(rc), GEN_PLANNER]
     if env in DRIVER_ENVS:
-        res['generalisation'] = cached(out / 'cache', f'{env}-generalisation', gen_key,
-                                       lambda: generalisation_scenarios(scen, rc, jobs))
+        res['generalisation'] = cached(out / 'cache', f'{env}-generalisation', (gen_key,),
+                                       lambda: generalisation_scenarios(scen, rc, jobs))[0]
         res['generalisation_learned'] = {}
     else:
-        res['generalisation'] = cached(out / 'cache', f'{env}-generalisation', gen_key,
-                                       lambda: generalisation_pairs(scen, rc))
+        res['generalisation'] = cached(out / 'cache', f'{env}-generalisation', (gen_key,),
+                                       lambda: generalisation_pairs(scen, rc))[0]
         res['generalisation_learned'] = {m: generalisation_learned(scen, r)
                                          for m, r in runs.items()}
     res['figures'].append(plot_generalisation(env, res['generalisation'], out))
