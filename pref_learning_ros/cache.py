@@ -18,12 +18,14 @@ import logging
 import os
 from pathlib import Path as FsPath
 import tempfile
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Optional, Sequence
+import zipfile
 
 import numpy as np
 
 __all__ = ['cache_dir', 'CACHE_ENV', 'cached_arrays', 'cached_json', 'content_key', 'json_key',
-           'load_arrays', 'save_arrays', 'StaleCacheError']
+           'json_path', 'load_arrays', 'read_json', 'save_arrays', 'StaleCacheError',
+           'write_json']
 
 log = logging.getLogger(__name__)
 
@@ -74,12 +76,62 @@ def save_arrays(path: FsPath, key: str, settings: dict[str, Any],
         raise
 
 
-def load_arrays(path: FsPath, key: str, names: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """Read and verify a cache file; raise ``StaleCacheError`` if it cannot be trusted."""
+def _mapped(path: FsPath, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """
+    Map the arrays of an uncompressed ``.npz`` read-only, in place, without reading them.
+
+    ``np.savez`` stores each ``.npy`` member uncompressed, so its data is a contiguous run
+    of the file: every process that maps it shares one copy in the page cache, where
+    ``np.load`` would give each its own. A compressed member is read normally.
+    """
+    out = {}
+    with zipfile.ZipFile(path) as zf, open(path, 'rb') as fh:
+        for n in names:
+            info = zf.getinfo(n + '.npy')
+            if info.compress_type != zipfile.ZIP_STORED:
+                out[n] = np.load(zf.open(info), allow_pickle=False)
+                continue
+            fh.seek(info.header_offset)
+            local = fh.read(30)              # the member's local header: name and extra sizes
+            start = info.header_offset + 30 + int.from_bytes(local[26:28], 'little') \
+                + int.from_bytes(local[28:30], 'little')
+            fh.seek(start)
+            version = np.lib.format.read_magic(fh)
+            read = {(1, 0): np.lib.format.read_array_header_1_0,
+                    (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+            if read is None:
+                raise ValueError(f'{n}: .npy format {version} is not mapped')
+            shape, fortran, dtype = read(fh)
+            if dtype.hasobject:
+                raise ValueError(f'{n}: object arrays cannot be mapped')
+            out[n] = np.memmap(path, dtype=dtype, mode='r', offset=fh.tell(), shape=shape,
+                               order='F' if fortran else 'C')
+    return out
+
+
+def _mapped_or_none(path: FsPath, names: tuple[str, ...]) -> Optional[dict[str, np.ndarray]]:
+    """Map the arrays (``_mapped``), or return None to read them normally if that fails."""
+    try:
+        return _mapped(path, names)
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        log.debug('%s: not mapped (%s); reading it', path, exc)
+        return None
+
+
+def load_arrays(path: FsPath, key: str, names: tuple[str, ...], mmap: bool = False
+                ) -> dict[str, np.ndarray]:
+    """
+    Read and verify a cache file; raise ``StaleCacheError`` if it cannot be trusted.
+
+    ``mmap``: map the arrays read-only instead of reading them (``_mapped``), so the worker
+    processes of an experiment share one copy of a large pool. They are verified either way.
+    """
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data['__meta__']))
-            arrays = {n: data[n] for n in names}
+            arrays = _mapped_or_none(path, names) if mmap else None
+            if arrays is None:
+                arrays = {n: data[n] for n in names}
     except FileNotFoundError:
         raise
     except Exception as exc:  # noqa: BLE001 - zip, npy, JSON or key errors: all mean corrupt
@@ -93,12 +145,12 @@ def load_arrays(path: FsPath, key: str, names: tuple[str, ...]) -> dict[str, np.
 
 
 def cached_arrays(path: FsPath, key: str, settings: dict[str, Any], names: tuple[str, ...],
-                  build: Callable[[], dict[str, np.ndarray]], rebuild: bool = False
-                  ) -> dict[str, np.ndarray]:
+                  build: Callable[[], dict[str, np.ndarray]], rebuild: bool = False,
+                  mmap: bool = False) -> dict[str, np.ndarray]:
     """Load ``path`` if it is valid for ``key``; otherwise build, save and return the arrays."""
     if not rebuild:
         try:
-            return load_arrays(path, key, names)
+            return load_arrays(path, key, names, mmap)
         except FileNotFoundError:
             pass
         except StaleCacheError as exc:
@@ -115,6 +167,35 @@ def json_key(*parts: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def json_path(folder: FsPath, name: str, parts: Sequence[Any]) -> FsPath:
+    """Return the file that holds the JSON value keyed by ``parts``: ``<name>-<key>.json``."""
+    return folder / f'{name}-{json_key(*parts)}.json'
+
+
+def read_json(folder: FsPath, name: str, parts: Sequence[Any],
+              check: Callable[[Any], bool] = lambda value: True) -> Optional[Any]:
+    """Return the stored value keyed by ``parts``, or None if missing, torn or foreign."""
+    f = json_path(folder, name, parts)
+    if not f.is_file():
+        return None
+    try:
+        value = json.loads(f.read_text())
+        if check(value):
+            return value
+    except (ValueError, KeyError, TypeError):
+        pass                                           # a torn or foreign file: recompute
+    return None
+
+
+def write_json(folder: FsPath, name: str, parts: Sequence[Any], value: Any) -> None:
+    """Store ``value`` keyed by ``parts``, atomically (a temporary file, then a rename)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    f = json_path(folder, name, parts)
+    tmp = f.with_suffix('.tmp')
+    tmp.write_text(json.dumps(value))
+    os.replace(tmp, f)
+
+
 def cached_json(folder: FsPath, name: str, parts: Sequence[Any], compute: Callable[[], Any],
                 check: Callable[[Any], bool] = lambda value: True) -> tuple[Any, bool]:
     """
@@ -123,17 +204,9 @@ def cached_json(folder: FsPath, name: str, parts: Sequence[Any], compute: Callab
     The next call reads the file back instead and returns ``(value, True)``, unless the file is
     torn or foreign (unreadable, or ``check`` refuses it), in which case it is recomputed.
     """
-    folder.mkdir(parents=True, exist_ok=True)
-    f = folder / f'{name}-{json_key(*parts)}.json'
-    if f.is_file():
-        try:
-            value = json.loads(f.read_text())
-            if check(value):
-                return value, True
-        except (ValueError, KeyError, TypeError):
-            pass                                       # a torn or foreign file: recompute
+    value = read_json(folder, name, parts, check)
+    if value is not None:
+        return value, True
     value = compute()
-    tmp = f.with_suffix('.tmp')
-    tmp.write_text(json.dumps(value))
-    os.replace(tmp, f)
+    write_json(folder, name, parts, value)
     return value, False

@@ -109,6 +109,9 @@ def _add_reproduce(sub) -> None:
                     help='also run sample-regret, regret-literal and random on the same users')
     rp.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
     rp.add_argument('--quiet', action='store_true', help='no progress bars')
+    rp.add_argument('--dry-run', action='store_true',
+                    help='list the chunks to compute and the estimated time per experiment; '
+                    'compute nothing')
     rp.set_defaults(func=cmd_reproduce, parser=rp)
 
 

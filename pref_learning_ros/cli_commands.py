@@ -12,6 +12,7 @@ import argparse
 import json
 import os
 import sys
+import time
 from typing import Optional
 
 import numpy as np
@@ -129,22 +130,32 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from pref_learning_ros.experiments.reproduce import reproduce
+    from pref_learning_ros.experiments.reproduce import plan, reproduce
     jobs = _jobs(args.jobs)
+    if args.dry_run:
+        for line in plan(Path(args.out), quick=args.quick, envs=args.env,
+                         ablations=args.ablations, jobs=jobs):
+            print(line)
+        return 0
 
     def bar(total: int, desc: str):
         return _progress(total, desc, not args.quiet)
 
     from pref_learning_ros.experiments.parallel import use_executor
+    wall: dict = {}
+    t = time.perf_counter()
     with use_executor(_executor(jobs, args.scheduler)):      # one pool for the whole run
         res = reproduce(Path(args.out), quick=args.quick, jobs=jobs, envs=args.env, bar=bar,
-                        ablations=args.ablations)
+                        ablations=args.ablations, wall=wall)
     for env, r in res['environments'].items():
         s = r['summary']
         print(f"{env}: final mean path error regret {s['regret']['path_error']['mean'][-1]:.4f}"
               f", entropy {s['entropy']['path_error']['mean'][-1]:.4f}; median 0 from "
               f"iteration {r['regret_median_zero_by']} (regret), "
               f"{r['entropy_median_zero_by']} (entropy)")
+    done = {k: round(v, 1) for k, v in wall.items() if v > 0}
+    print(f'wall time {time.perf_counter() - t:.0f} s; each part done after (s): '
+          + (json.dumps(done) if done else 'all read back from the cache'))
     print(f'wrote {Path(args.out) / "report.md"}')
     return 0
 

@@ -1,16 +1,19 @@
 """
 Where experiment runs execute: in this process, a persistent local pool, or a Dask cluster.
 
-Every executor has one method that matters, ``run_all(fn, items, progress)``: apply a
-picklable module-level ``fn`` to every item and return the results in item order, calling
-``progress(1)`` as each item *finishes* (out of order, so a bar never stalls behind one slow
-run). Results do not depend on the executor: each run derives its random streams from
-``(seed, run)`` alone (``simulation.run_streams``) and the kernels pin BLAS to one thread.
+Every executor has two methods that matter: ``imap(fn, items)`` applies a picklable
+module-level ``fn`` to every item and yields ``(index, result)`` as each item *finishes* (out
+of order, so a caller can store a finished chunk, or move a bar, without waiting for a slow
+run; items start in the order given, so a caller that sorts them longest first gets the
+shortest tail); ``run_all(fn, items, progress)`` collects ``imap`` in item order, calling
+``progress(1)`` per finished item. Results do not depend on the executor: each run derives
+its random streams from ``(seed, run)`` alone (``simulation.run_streams``) and the kernels pin
+BLAS to one thread.
 
 * ``SerialExecutor``: in this process (``jobs = 1``, the tests, scenarios built from a dict);
 * ``LocalExecutor``: a ``spawn`` pool of ``jobs`` processes, started on first use and reused
   by every ``run_all`` until ``close``. Workers keep what they loaded (scenarios, the Driver
-  1M-trajectory pool and 500k-pair pool, read once from the cache files) for the pool's
+  1M-trajectory pool and 500k-pair pool, mapped read-only from the cache files) for the pool's
   whole life, so a multi-experiment run loads each pool once per worker, not once per chunk;
 * ``DaskExecutor``: Dask distributed. ``'local'`` starts a ``LocalCluster`` of ``jobs`` worker
   processes (one thread each); any other address (``tcp://host:8786``) connects to a
@@ -41,9 +44,21 @@ class Executor:
 
     jobs: int = 1
 
+    def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]
+             ) -> Iterator[tuple[int, Any]]:
+        """Yield ``(index, fn(item))`` for every item as it finishes, started in item order."""
+        raise NotImplementedError
+
     def run_all(self, fn: Callable[[Any], Any], items: Sequence[Any],
                 progress: Progress = None) -> list[Any]:
-        raise NotImplementedError
+        """Return ``[fn(item) for item in items]``, computed by ``imap``."""
+        items = list(items)
+        out: list[Any] = [None] * len(items)
+        for i, res in self.imap(fn, items):
+            out[i] = res
+            if progress:
+                progress(1)
+        return out
 
     def warm(self, fn: Callable[[Any], Any], arg: Any) -> None:
         """Run ``fn(arg)`` once in every worker (default: nothing to warm)."""
@@ -68,13 +83,9 @@ class Executor:
 class SerialExecutor(Executor):
     """Run every item in this process, in order."""
 
-    def run_all(self, fn, items, progress=None):
-        out = []
-        for item in items:
-            out.append(fn(item))
-            if progress:
-                progress(1)
-        return out
+    def imap(self, fn, items):
+        for i, item in enumerate(items):
+            yield i, fn(item)
 
 
 def _indexed(args: tuple[Callable[[Any], Any], int, Any]) -> tuple[int, Any]:
@@ -97,16 +108,11 @@ class LocalExecutor(Executor):
             self._pool = mp.get_context('spawn').Pool(self.jobs)
         return self._pool
 
-    def run_all(self, fn, items, progress=None):
-        items = list(items)
-        out: list[Any] = [None] * len(items)
-        chunk = max(1, min(4, len(items) // (4 * self.jobs)))
+    def imap(self, fn, items):
         work = [(fn, i, item) for i, item in enumerate(items)]
-        for i, res in self.pool.imap_unordered(_indexed, work, chunksize=chunk):
-            out[i] = res
-            if progress:
-                progress(1)
-        return out
+        # one item per message: items are runs of a second or more, and a batch of several
+        # would hold a long run back behind the short ones sent with it
+        yield from self.pool.imap_unordered(_indexed, work, chunksize=1)
 
     def warm(self, fn, arg):
         # a pool cannot address each worker; the first items load what they need instead
@@ -152,22 +158,18 @@ class DaskExecutor(Executor):
                                  ) from None
         self.jobs = max(1, len(self.client.scheduler_info().get('workers', {})))
 
-    def run_all(self, fn, items, progress=None):
+    def imap(self, fn, items):
         from dask.distributed import as_completed
-        items = list(items)
         work = [(fn, i, item) for i, item in enumerate(items)]
-        futures = self.client.map(_indexed, work, pure=False)
-        out: list[Any] = [None] * len(items)
+        # earlier items get higher priority, so the scheduler starts them first
+        futures = [self.client.submit(_indexed, w, pure=False, priority=len(work) - k)
+                   for k, w in enumerate(work)]
         try:
             for fut in as_completed(futures):
-                i, res = fut.result()
-                out[i] = res
-                if progress:
-                    progress(1)
+                yield fut.result()
         finally:
             for fut in futures:
                 fut.release()
-        return out
 
     def warm(self, fn, arg):
         self.client.run(fn, arg)

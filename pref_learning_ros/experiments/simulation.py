@@ -228,10 +228,10 @@ def summarise(records: list[dict[str, Any]], iterations: int) -> dict[str, Any]:
 
 def _worker(args: tuple[str, SimulationConfig, int]) -> dict[str, Any]:
     source, cfg, run = args
-    return run_once(_worker_scenario(source), cfg, run)
+    return run_once(worker_scenario(source), cfg, run)
 
 
-def _worker_scenario(source: str) -> Scenario:
+def worker_scenario(source: str) -> Scenario:
     """Load ``source`` once per worker process; later runs reuse it and its read-only pools."""
     from pref_learning_ros.environments.loading import load_scenario
     scen = _WORKER_CACHE.get(source)
@@ -265,7 +265,7 @@ def run_records(scenario: Scenario, cfg: SimulationConfig, run_ids: Sequence[int
     if ex is None:
         with LocalExecutor(jobs) as own:            # a pool for this call only
             return own.run_all(_worker, items, progress)
-    ex.warm(_worker_scenario, scenario.source)
+    ex.warm(worker_scenario, scenario.source)
     return ex.run_all(_worker, items, progress)
 
 

@@ -60,7 +60,8 @@ def load_pool(env: DriverEnv, size: int, seed: int, directory: Optional[FsPath] 
         pool = build_pool(env, size, seed)
         return {'controls': pool.controls, 'features': pool.features}
 
-    arr = cached_arrays(path, key, settings, ('controls', 'features'), build, rebuild)
+    arr = cached_arrays(path, key, settings, ('controls', 'features'), build, rebuild,
+                        mmap=True)
     return Pool(arr['controls'], arr['features'], source=(str(path), key))
 
 

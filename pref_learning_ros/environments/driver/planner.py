@@ -62,7 +62,7 @@ class Pool:
     def __setstate__(self, state: dict) -> None:
         if 'controls' not in state:
             path, key = state['source']
-            arr = load_arrays(pathlib.Path(path), key, ('controls', 'features'))
+            arr = load_arrays(pathlib.Path(path), key, ('controls', 'features'), mmap=True)
             state = {'controls': arr['controls'], 'features': arr['features'],
                      'source': state['source']}
         vars(self).update(state)

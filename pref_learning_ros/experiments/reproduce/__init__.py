@@ -7,9 +7,10 @@ The paper's reproduction: ``reproduce()`` runs its experiments and writes figure
 - ``analysis``: Mann–Whitney tests, Pearson correlations, convergence, set-up figures;
 - ``figures``: the PNG figures (matplotlib, imported only when drawing);
 - ``report``: ``report.md``;
-- ``run``: the orchestration, with every experiment's records cached chunk by chunk.
+- ``schedule``: every run and solve as one longest-first task stream, cached chunk by chunk;
+- ``run``: the orchestration: plan, compute, assemble ``results.json``, figures and report.
 """
 
-from pref_learning_ros.experiments.reproduce.run import reproduce
+from pref_learning_ros.experiments.reproduce.run import plan, reproduce
 
-__all__ = ['reproduce']
+__all__ = ['plan', 'reproduce']

@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ['ABLATIONS', 'CACHE_VERSION', 'CONVERGED', 'DRIVER_ENVS', 'ENVIRONMENTS', 'FULL',
-           'GEN_PLANNER', 'METHODS', 'QUICK', 'ReproConfig']
+           'GEN_PLANNER', 'METHODS', 'QUICK', 'ReproConfig', 'RUN_SECONDS', 'SOLVE_SECONDS']
 
-CACHE_VERSION = 3   # bump when run records change (3: normalised error over the pool)
+CACHE_VERSION = 4   # bump when run records change (4: each record keeps its CPU seconds)
 METHODS = ('regret', 'entropy')
 # label: the SimulationConfig fields that differ from the default regret run
 ABLATIONS = {
@@ -46,3 +46,18 @@ ENVIRONMENTS = ('mobile-s',) + DRIVER_ENVS     # the paper's environments, in ru
 # a lighter optimiser for the many generalisation solves (same for training and test cases)
 GEN_PLANNER = {'starts': 16, 'pool_starts': 8, 'screen_iters': 50, 'polish': 1, 'seed': 0}
 CONVERGED = 0.01     # a run counts as converged at k when its path error is below this
+
+# CPU seconds of one 10-question run, and of one generalisation solve, as measured here (2-core
+# machine, one BLAS thread per worker). Only the scheduling order (longest first) and the
+# ``--dry-run`` estimates use them; once a chunk is cached its own measured times are used.
+RUN_SECONDS = {
+    ('mobile-s', 'regret'): 0.16, ('mobile-s', 'entropy'): 0.47,
+    ('mobile-s', 'sample-regret'): 0.59, ('mobile-s', 'regret-literal'): 0.21,
+    ('mobile-s', 'random'): 0.23,
+    ('driver', 'regret'): 1.8, ('driver', 'entropy'): 8.7, ('driver', 'sample-regret'): 2.1,
+    ('driver', 'regret-literal'): 1.7, ('driver', 'random'): 1.7,
+    ('extended-driver', 'regret'): 2.8, ('extended-driver', 'entropy'): 13.6,
+    ('extended-driver', 'sample-regret'): 4.1, ('extended-driver', 'regret-literal'): 3.7,
+    ('extended-driver', 'random'): 3.7,
+}
+SOLVE_SECONDS = {'driver': 0.043, 'extended-driver': 0.12}

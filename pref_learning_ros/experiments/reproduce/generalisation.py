@@ -21,7 +21,9 @@ from pref_learning_ros.environments.base import Scenario
 from pref_learning_ros.experiments.reproduce.analysis import correlations
 from pref_learning_ros.experiments.reproduce.config import GEN_PLANNER, ReproConfig
 
-__all__ = ['generalisation_learned', 'generalisation_pairs', 'generalisation_scenarios']
+__all__ = ['driver_generalisation_plan', 'driver_generalisation_result', 'GEN_BLOCK',
+           'generalisation_learned', 'generalisation_pairs', 'generalisation_scenarios',
+           'solve_block']
 
 
 def _noisy_estimates(scen: Scenario, w_u: np.ndarray, rng: np.random.Generator,
@@ -98,6 +100,53 @@ def generalisation_learned(scen: Scenario, records: list[dict[str, Any]]) -> dic
     return correlations(np.array(tw), np.array(tp), np.array(test))
 
 
+GEN_BLOCK = 10       # weights per generalisation solve task (a task is ~0.5-1 s of planning)
+
+
+def driver_generalisation_plan(scen: Scenario, rc: ReproConfig
+                               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """
+    Return the Driver generalisation's users, estimates, owners and its six cases.
+
+    ``gen_users`` users; each gets ``gen_estimates_driver`` estimates ``normalise(w_u + σz)``;
+    the cases are the training scenario and its five test cases (the other car starts
+    elsewhere; training normalisation kept). Every case solves ``[users; estimates]``.
+    """
+    rng = np.random.default_rng([rc.seed, 5])
+    users = scen.weight_space.sample(rng, rc.gen_users)
+    est = np.concatenate([_noisy_estimates(scen, w, rng, rc.gen_estimates_driver)
+                          for w in users])                         # (U*E, d)
+    owner = np.repeat(np.arange(rc.gen_users), rc.gen_estimates_driver)
+    return users, est, owner, [scen.name] + [f'{scen.name}-t{k}' for k in range(1, 6)]
+
+
+def driver_generalisation_result(users: np.ndarray, est: np.ndarray, owner: np.ndarray,
+                                 features: list[np.ndarray]) -> dict[str, Any]:
+    """Correlate training and test path errors from each case's optimal features."""
+    n = users.shape[0]
+    errs = []
+    for feats in features:                   # one (users + estimates, d) array per case
+        u_users = np.einsum('nd,nd->n', feats[:n], users)
+        u_est = np.einsum('nd,nd->n', feats[n:], users[owner])
+        errs.append([path_error(u, u_users[o]) for u, o in zip(u_est, owner)])
+    errs = np.array(errs)                                          # (6, U*E)
+    train_w = np.array([weight_error(e, users[o]) for e, o in zip(est, owner)])
+    return correlations(train_w, errs[0], errs[1:].T)
+
+
+def solve_block(case: str, weights: np.ndarray) -> np.ndarray:
+    """Optimal controls of ``weights`` on the Driver case ``case`` with ``GEN_PLANNER``."""
+    planner = _GEN_PLANNERS.get(case)
+    if planner is None:                  # once per worker: the case's pool is read from cache
+        from pref_learning_ros.environments.driver.planner import DriverPlanner
+        sc = load_scenario(case)
+        planner = _GEN_PLANNERS[case] = DriverPlanner(sc.env, sc.pool(), **GEN_PLANNER)
+    return np.array([planner.optimal_controls(w)[0] for w in np.atleast_2d(weights)])
+
+
+_GEN_PLANNERS: dict[str, Any] = {}
+
+
 def _driver_solve(scen, weights: np.ndarray, jobs: int, settings: dict) -> np.ndarray:
     """Features of the optimal trajectories of ``weights`` on a Driver scenario (parallel)."""
     from pref_learning_ros.environments.driver.bank import solve_all
@@ -111,23 +160,12 @@ def generalisation_scenarios(scen, rc: ReproConfig, jobs: int) -> dict[str, Any]
     """
     Train on the default Driver situation, test on the five others.
 
-    ``gen_users`` users; each gets ``gen_estimates_driver`` estimates ``normalise(w_u + σz)``.
     Every estimate's optimal trajectory is found on the training scenario and on each test
-    scenario (the other car starts elsewhere; training normalisation kept) with the lighter
-    ``GEN_PLANNER`` optimiser, and compared with the user's own optimum there.
+    scenario with the lighter ``GEN_PLANNER`` optimiser, and compared with the user's own
+    optimum there (``driver_generalisation_plan``). ``reproduce`` schedules the same solves
+    as tasks beside the runs (``solve_block``) and gets the same result.
     """
-    rng = np.random.default_rng([rc.seed, 5])
-    users = scen.weight_space.sample(rng, rc.gen_users)
-    est = np.concatenate([_noisy_estimates(scen, w, rng, rc.gen_estimates_driver)
-                          for w in users])                         # (U*E, d)
-    owner = np.repeat(np.arange(rc.gen_users), rc.gen_estimates_driver)
-    errs = []
-    for name in [scen.name] + [f'{scen.name}-t{k}' for k in range(1, 6)]:
-        case = load_scenario(name)
-        feats = _driver_solve(case, np.vstack([users, est]), jobs, GEN_PLANNER)
-        u_users = np.einsum('nd,nd->n', feats[:rc.gen_users], users)
-        u_est = np.einsum('nd,nd->n', feats[rc.gen_users:], users[owner])
-        errs.append([path_error(u, u_users[o]) for u, o in zip(u_est, owner)])
-    errs = np.array(errs)                                          # (6, U*E)
-    train_w = np.array([weight_error(e, users[o]) for e, o in zip(est, owner)])
-    return correlations(train_w, errs[0], errs[1:].T)
+    users, est, owner, cases = driver_generalisation_plan(scen, rc)
+    feats = [_driver_solve(load_scenario(name), np.vstack([users, est]), jobs, GEN_PLANNER)
+             for name in cases]
+    return driver_generalisation_result(users, est, owner, feats)

@@ -138,15 +138,17 @@ def _timing_lines(results: dict[str, Any]) -> list[str]:
     """Return the closing lines on the time each part took."""
     seconds = {e: r['seconds'] for e, r in results['environments'].items()}
     main = sum(sum(v.values()) for v in seconds.values())
-    lines = [f"Time for the paper's experiments: {main / 60:.1f} min (runs, generalisation and "
-             'Fig. 2; chunks read back from the cache count their reading time only). '
-             'Seconds per part: ' + json.dumps({e: {k: round(x, 1) for k, x in v.items()}
-                                                for e, v in seconds.items()}), '']
+    lines = [f"CPU time of the paper's experiments: {main / 60:.1f} min (runs and "
+             'generalisation solves, each measured by the worker that ran it and stored with '
+             'its result in the cache, so a run served from the cache reports the same; the '
+             'wall time is about this divided by the number of workers). CPU seconds per part: '
+             + json.dumps({e: {k: round(x, 1) for k, x in v.items()}
+                           for e, v in seconds.items()}), '']
     abl = {e: r['ablation_seconds'] for e, r in results['environments'].items()
            if 'ablation_seconds' in r}
     if abl:
         total = sum(sum(v.values()) for v in abl.values())
-        lines += [f'Ablations took a further {total / 60:.1f} min: '
+        lines += [f'Ablations took a further {total / 60:.1f} min of CPU time: '
                   + json.dumps({e: {k: round(x, 1) for k, x in v.items()}
                                 for e, v in abl.items()}), '']
     return lines
