@@ -10,6 +10,7 @@ from pref_learning_ros.core.lookahead import (bayes_path, davidson_probs,
                                               expected_posterior_regret, LookaheadLearner,
                                               LookaheadSettings, max_regret_pair,
                                               regret_matrix, VARIANTS)
+from pref_learning_ros.core.lookahead_kernels import outcome_probabilities, PairCache
 from pref_learning_ros.core.methods import ALL_METHODS, DEFAULT_METHOD, LOOKAHEAD_METHODS
 from pref_learning_ros.core.model import Path, Sense
 from pref_learning_ros.core.sample_learning import log_likelihood
@@ -66,6 +67,36 @@ def test_lookahead_matches_naive_loop(regret, nu):
     fast = expected_posterior_regret(bank.utilities, regrets, pi, temps, pairs, allowed,
                                      'logistic', nu, 0.85, 0.0)
     np.testing.assert_allclose(fast, want, rtol=1e-4, atol=1e-6)
+
+
+@pytest.mark.parametrize('nu', [0.0, 1.0])
+def test_pair_cache_is_bitwise_the_direct_computation(nu):
+    """Cached pair probabilities and query scores equal the uncached ones exactly."""
+    bank = small_bank()
+    temps = np.array([0.1, 0.5, 2.0])
+    pairs = np.array(list(itertools.combinations(range(bank.n_paths), 2)))
+    # a budget of 3 pairs: most rows are dropped and computed again
+    cache = PairCache(bank.utilities, temps, nu, budget_bytes=3 * 3 * bank.size * 3 * 4, blocks=1)
+    regrets = regret_matrix(bank, 'difference')
+    allowed = np.zeros(bank.n_paths, dtype=bool)
+    allowed[bank.path_of] = True
+    rng = np.random.default_rng(8)
+    for k in range(6):
+        sub = pairs[rng.permutation(len(pairs))[:2 + k]] if k < 5 else pairs
+        want = outcome_probabilities(bank.utilities[sub[:, 0]] - bank.utilities[sub[:, 1]],
+                                     temps, nu)
+        for _ in range(2):                             # the second time from the block memo
+            got = cache.block(sub[:, 0], sub[:, 1])
+            assert len(got) == len(want)
+            for g, w in zip(got, want):
+                np.testing.assert_array_equal(g, w)
+                assert g.dtype == w.dtype and g.flags.c_contiguous
+        pi = rng.random((bank.size, 3))
+        pi /= pi.sum()
+        args = (bank.utilities, regrets, pi, temps, sub, allowed, 'logistic', nu, 0.85, 0.0)
+        np.testing.assert_array_equal(expected_posterior_regret(*args, block=4, cache=cache),
+                                      expected_posterior_regret(*args, block=4))
+    assert len(cache._pairs) <= len(pairs) and len(cache._blocks) == 1
 
 
 def test_pmodel_lookahead_matches_naive_loop():

@@ -23,7 +23,9 @@ from typing import Optional
 
 import numpy as np
 from pref_learning_ros.core.bank import Bank
+from pref_learning_ros.core.blas_threads import single_thread
 from pref_learning_ros.core.learning import Answer, answer_for, NoQueryError, Query
+from pref_learning_ros.core.lookahead_kernels import masses_of, outcome_masses, PairCache
 from pref_learning_ros.core.methods import LOOKAHEAD_METHODS
 
 LIKELIHOODS = ('logistic', 'pmodel')
@@ -100,48 +102,37 @@ def bayes_path(regrets: np.ndarray, pi_w: np.ndarray, allowed: np.ndarray) -> tu
     return c, float(risk[c])
 
 
-def outcome_masses(delta: np.ndarray, pi: np.ndarray, temps: np.ndarray, nu: float,
-                   dtype=np.float32) -> list[np.ndarray]:
-    """
-    Return ``m_o[b, n] = Σ_t π[n, t] P(o | Δ[b, n], T_t)`` for o = A, B (and same if ν > 0).
-
-    The Davidson probabilities of ``davidson_probs`` with one ``exp`` per entry, in ``dtype``
-    (float32 by default: SIMD ``exp``; the query scores need no more digits).
-    """
-    x = (delta.astype(dtype)[:, :, None] / temps.astype(dtype)[None, None, :])     # (B, N, G)
-    s = np.exp(-0.5 * np.abs(x))                                                 # e^{-|x|/2}
-    e = s * s
-    inv = 1.0 / (1.0 + e + dtype(nu) * s)
-    p = pi.astype(dtype)[None]
-    hi = np.where(x >= 0, inv, e * inv)                                           # P(A)
-    m_a = np.einsum('bng,bng->bn', hi, np.broadcast_to(p, hi.shape))
-    m_ab = np.einsum('bng,bng->bn', (1.0 + e) * inv, np.broadcast_to(p, hi.shape))
-    out = [m_a, m_ab - m_a]
-    if nu > 0:
-        out.append(np.einsum('bng,bng->bn', dtype(nu) * s * inv, np.broadcast_to(p, hi.shape)))
-    return [m.astype(float) for m in out]
-
-
 def expected_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.ndarray,
                               temps: np.ndarray, pairs: np.ndarray, allowed: np.ndarray,
                               likelihood: str, nu: float, p: float, rel: float,
-                              block: int = 256, dtype=np.float32) -> np.ndarray:
+                              block: int = 256, dtype=np.float32,
+                              cache: Optional[PairCache] = None) -> np.ndarray:
     """
     Score each pair ``(a, b)`` by ``Σ_o min_c Σ_{j,t} π_{jt} P(o | a, b, w_j, T_t) R(c, w_j)``.
 
     ``pi`` is the normalised posterior, (N, G) over weights × temperatures; the result is the
     expected regret of the Bayes path after the answer, (pairs,), computed ``block`` pairs at a
     time. Outcomes are A and B, plus "same" for a logistic learner with ``ν > 0`` or a p-model
-    learner with ``rel > 0``. ``dtype`` is the logistic probabilities' precision.
+    learner with ``rel > 0``. ``dtype`` is the logistic probabilities' precision; a ``cache``
+    (built on the same utilities, temperatures, ν and dtype) supplies the logistic pairs'
+    probabilities instead of computing them again, with the same numbers.
     """
+    with single_thread():           # tiny products: OpenBLAS threads only spin (blas_threads)
+        return _expected_posterior_regret(utilities, regrets, pi, temps, pairs, allowed,
+                                          likelihood, nu, p, rel, block, dtype, cache)
+
+
+def _expected_posterior_regret(utilities, regrets, pi, temps, pairs, allowed, likelihood, nu,
+                               p, rel, block, dtype, cache) -> np.ndarray:
     finite = np.where(allowed[:, None], regrets, 0.0)
     out = np.empty(len(pairs))
     for lo in range(0, len(pairs), block):
         a, b = pairs[lo:lo + block, 0], pairs[lo:lo + block, 1]
-        delta = utilities[a] - utilities[b]                       # (B, N)
         if likelihood == 'logistic':
-            masses = outcome_masses(delta, pi, temps, nu, dtype)
+            masses = (masses_of(cache.block(a, b), pi, dtype) if cache is not None
+                      else outcome_masses(utilities[a] - utilities[b], pi, temps, nu, dtype))
         else:
+            delta = utilities[a] - utilities[b]                       # (B, N)
             scale = np.maximum(np.abs(utilities[a]), np.abs(utilities[b]))
             probs = outcome_probs(delta, scale, likelihood, np.ones(1), nu, p, rel)
             masses = [probs[o] * pi[:, 0] for o in ((0, 1, 2) if rel > 0 else (0, 1))]
@@ -236,6 +227,7 @@ class LookaheadLearner:
         self._rep = np.full(bank.n_paths, -1)
         self._rep[bank.path_of[::-1]] = np.arange(bank.size)[::-1]         # first weight per path
         self._log_post = np.zeros((bank.size, len(self._temps)))
+        self._pair_cache = PairCache(self._util, self._temps, settings.nu)   # answer-independent
         self.history: list[Answer] = []
         self._pending: Optional[Query] = None
         for a in history or []:
@@ -311,7 +303,8 @@ class LookaheadLearner:
         mass = np.bincount(self.bank.path_of, weights=pi_w, minlength=self.bank.n_paths)
         pairs = candidate_pairs(np.where(self._allowed, mass, -1.0), st.top_paths)
         score = expected_posterior_regret(self._util, self._regrets, pi, self._temps, pairs,
-                                          self._allowed, st.likelihood, st.nu, st.p, st.rel)
+                                          self._allowed, st.likelihood, st.nu, st.p, st.rel,
+                                          cache=self._pair_cache)
         k = int(np.argmin(score))
         return int(pairs[k, 0]), int(pairs[k, 1]), float(score[k])
 
