@@ -13,6 +13,7 @@ recomputed, never used; every write goes to a temporary file first and is rename
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import logging
 import os
@@ -67,13 +68,37 @@ def save_arrays(path: FsPath, key: str, settings: dict[str, Any],
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + '.', suffix='.tmp')
     try:
         with os.fdopen(fd, 'wb') as fh:
-            np.savez(fh, __meta__=np.array(meta), **arrays)
+            _write_aligned(fh, {'__meta__': np.array(meta), **arrays})
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+ALIGN = 64           # bytes: the data of every array in a cache file starts on this boundary
+
+
+def _write_aligned(fh, arrays: dict[str, np.ndarray]) -> None:
+    """
+    Write an ``.npz`` that ``np.load`` reads, with every array's data ``ALIGN``-aligned.
+
+    ``np.savez`` leaves members at arbitrary offsets; a memory map of an unaligned array is
+    legal but numpy's BLAS paths refuse it (a 1M × 10 product got 2.7× slower). A padding
+    field in each member's local header (id 0xD935, as zipalign writes) moves its data onto the
+    boundary; the ``.npy`` header is itself padded to a multiple of 64 bytes.
+    """
+    with zipfile.ZipFile(fh, 'w', compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for name, arr in arrays.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.asanyarray(arr), allow_pickle=False)
+            info = zipfile.ZipInfo(name + '.npy', date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_STORED
+            start = fh.tell() + 30 + len(info.filename.encode()) + 4
+            pad = -start % ALIGN
+            info.extra = b'\x35\xd9' + pad.to_bytes(2, 'little') + bytes(pad)
+            zf.writestr(info, buf.getbuffer())
 
 
 def _mapped(path: FsPath, names: tuple[str, ...]) -> dict[str, np.ndarray]:
@@ -104,6 +129,8 @@ def _mapped(path: FsPath, names: tuple[str, ...]) -> dict[str, np.ndarray]:
             shape, fortran, dtype = read(fh)
             if dtype.hasobject:
                 raise ValueError(f'{n}: object arrays cannot be mapped')
+            if fh.tell() % ALIGN:
+                raise ValueError(f'{n}: data not {ALIGN}-byte aligned (an older file)')
             out[n] = np.memmap(path, dtype=dtype, mode='r', offset=fh.tell(), shape=shape,
                                order='F' if fortran else 'C')
     return out
@@ -150,7 +177,11 @@ def cached_arrays(path: FsPath, key: str, settings: dict[str, Any], names: tuple
     """Load ``path`` if it is valid for ``key``; otherwise build, save and return the arrays."""
     if not rebuild:
         try:
-            return load_arrays(path, key, names, mmap)
+            arrays = load_arrays(path, key, names, mmap)
+            if mmap and not all(isinstance(a, np.memmap) for a in arrays.values()):
+                save_arrays(path, key, settings, arrays)    # an older, unaligned file: realign
+                arrays = load_arrays(path, key, names, mmap)
+            return arrays
         except FileNotFoundError:
             pass
         except StaleCacheError as exc:

@@ -24,7 +24,7 @@ __all__ = ['cmd_bank_build', 'cmd_check', 'cmd_compare', 'cmd_plan', 'cmd_reprod
            'cmd_scenarios', 'cmd_simulate', 'InputError']
 
 
-def _progress(total: int, desc: str, enabled: bool):
+def _progress(total: int, desc: str, enabled: bool, unit: str = 'run'):
     """Make a tqdm bar on stderr, or a no-op when tqdm is missing or output is not wanted."""
     if not enabled:
         return None, lambda: None
@@ -32,7 +32,7 @@ def _progress(total: int, desc: str, enabled: bool):
         from tqdm import tqdm
     except ImportError:
         return None, lambda: None
-    bar = tqdm(total=total, desc=desc, unit='run', file=sys.stderr, dynamic_ncols=True)
+    bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, dynamic_ncols=True)
     return bar.update, bar.close
 
 
@@ -138,8 +138,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             print(line)
         return 0
 
-    def bar(total: int, desc: str):
-        return _progress(total, desc, not args.quiet)
+    def bar(total: int, desc: str):      # runs, or blocks of generalisation solves
+        return _progress(total, desc, not args.quiet,
+                         'block' if desc.endswith('generalisation') else 'run')
 
     from pref_learning_ros.experiments.parallel import use_executor
     wall: dict = {}

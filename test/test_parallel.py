@@ -129,6 +129,11 @@ def test_reproduce_quick_through_a_dask_cluster_equals_the_local_run(tmp_path, d
     remote = json.loads((tmp_path / 'dask' / 'results.json').read_text())
     assert local['environments']['mobile-s']['summary']          # something to compare
     assert _without_timings(remote) == _without_timings(local)
+    # the Python API takes the scheduler too
+    from pref_learning_ros.experiments.reproduce import reproduce
+    api = reproduce(tmp_path / 'api', quick=True, envs=['mobile-s'],
+                    scheduler=dask_cluster.scheduler_address)
+    assert _without_timings(json.loads(json.dumps(api))) == _without_timings(local)
 
 
 def test_empty_scheduler_address_is_refused(tmp_path, capsys):

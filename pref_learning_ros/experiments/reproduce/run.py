@@ -135,14 +135,23 @@ def plan(out: FsPath, quick: bool = False, envs: Optional[list[str]] = None,
 
 def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
               envs: Optional[list[str]] = None, bar: Optional[Bar] = None,
-              ablations: bool = False, wall: Optional[dict[str, float]] = None
-              ) -> dict[str, Any]:
+              ablations: bool = False, wall: Optional[dict[str, float]] = None,
+              scheduler: Optional[str] = None) -> dict[str, Any]:
     """
     Run every experiment we can on this machine and write figures, JSON and the report.
 
     The work runs on the executor of an enclosing ``parallel.use_executor`` block, else on
+    Dask at ``scheduler`` (``'local'`` for a ``LocalCluster`` of ``jobs`` workers), else on
     ``jobs`` local processes. ``wall``, if given, receives each experiment's wall seconds
     from the start of the work stream to its last task (0 if read back from the cache).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from pref_learning_ros.experiments.reproduce import reproduce
+    >>> res = reproduce(Path('/tmp/rep'), quick=True, envs=['mobile-s'])  # doctest: +SKIP
+    >>> sorted(res['environments'])                                     # doctest: +SKIP
+    ['mobile-s']
     """
     rc = QUICK if quick else FULL
     envs = _checked(envs)
@@ -153,7 +162,7 @@ def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
         scen.prepare(jobs=jobs)            # Driver: load (or build) the cached banks here, once
     work = plan_work(rc, scenarios, out / 'cache', ablations)
     ex = current_executor()
-    own = make_executor(jobs) if ex is None else None
+    own = make_executor(jobs, scheduler) if ex is None else None
     try:
         times = run_work(work, ex or own, bar)
     except BaseException:
