@@ -20,7 +20,8 @@ import numpy as np
 from pref_learning_ros.core.bank import Bank, REGRET_FORMS
 from pref_learning_ros.core.methods import BANK_METHODS
 from pref_learning_ros.core.model import Sense, utility
-from pref_learning_ros.core.queries import Answer, answer_for, NoQueryError, Query  # noqa: F401
+from pref_learning_ros.core.queries import (Answer, answer_for, NoQueryError, Query,  # noqa: F401
+                                            RowAnswer)
 
 log = logging.getLogger(__name__)
 
@@ -244,7 +245,9 @@ class Learner:
     ``method`` is ``regret`` (probabilistic maximum regret with the p-model), ``deterministic``
     (maximum regret over the feasible set F: the p = 1 limit) or ``random`` (random distinct
     pairs, p-model belief). Everything else (posterior, estimate, next query) is derived from
-    ``bank`` and ``history``, so ``Learner.replay`` rebuilds an identical learner.
+    ``bank``, ``carried`` and ``history``, so ``Learner.replay`` rebuilds an identical learner.
+    ``carried`` holds answers given on other banks of the same weights, as feature rows
+    (``queries.RowAnswer``, see ``carry``); they count like answers but are not ``history``.
     """
 
     bank: Bank
@@ -253,8 +256,10 @@ class Learner:
     method: str = 'regret'
     seed: Optional[int] = None
     history: list[Answer] = field(default_factory=list)
+    carried: Sequence[RowAnswer] = ()
 
     def __post_init__(self) -> None:
+        self.carried = tuple(self.carried)
         if self.method not in METHODS:
             raise ValueError(f'method must be one of {METHODS}, got {self.method!r}')
         if self.form not in REGRET_FORMS:
@@ -270,6 +275,9 @@ class Learner:
         self._log_post = np.zeros(self.bank.size)
         self._pending: Optional[Query] = None
         answers, self.history = list(self.history), []
+        for r in self.carried:
+            self._count(r.a, r.b, r.choice)
+        self._update()
         for a in answers:
             if self.method == 'random':
                 self.select()          # replay the selector's random draws too
@@ -282,7 +290,7 @@ class Learner:
     def replayed(self, history: Sequence[Answer]) -> 'Learner':
         """Return a fresh learner with these settings that has replayed ``history``."""
         return Learner.replay(self.bank, history, p=self.p, form=self.form, method=self.method,
-                              seed=self.seed)
+                              seed=self.seed, carried=self.carried)
 
     # -- belief -------------------------------------------------------------------------------
     @property
@@ -353,17 +361,22 @@ class Learner:
         if (not (0 <= a.i < self.bank.size and 0 <= a.j < self.bank.size)
                 or a.choice not in (0, 1, 2)):
             raise ValueError(f'answer {a} does not fit this bank')
-        fa = self._feats[self.bank.path_of[a.i]]
-        fb = self._feats[self.bank.path_of[a.j]]
+        self._count(self._feats[self.bank.path_of[a.i]], self._feats[self.bank.path_of[a.j]],
+                    a.choice)
+        self.history.append(a)
+        self._update()
+
+    def _count(self, fa: np.ndarray, fb: np.ndarray, choice: int) -> None:
         # incremental: only the new answer's consistency is computed (O(N)); the counts give
         # exactly what ``log_posterior`` over the whole history gives (test_learning checks)
-        if a.choice == 2:                  # about the same: agrees within the relative band
+        if choice == 2:                    # about the same: agrees within the relative band
             ok = same_agrees(self.bank.weights, fa, fb, self.bank.sense)[0]
         else:
-            pref, other = (fa, fb) if a.choice == 0 else (fb, fa)
+            pref, other = (fa, fb) if choice == 0 else (fb, fa)
             ok = consistent(self.bank.weights, pref, other, self.bank.sense)[0]
         self._violations += ~ok
-        self.history.append(a)
-        self._log_post = log_posterior_from_violations(self._violations, len(self.history),
-                                                       self._p_eff)
+
+    def _update(self) -> None:
+        self._log_post = log_posterior_from_violations(
+            self._violations, len(self.carried) + len(self.history), self._p_eff)
         self._pending = None

@@ -19,7 +19,7 @@ expected regret of the path chosen after it (a one-step lookahead, ``expected_po
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 from pref_learning_ros.core.bank import Bank
@@ -27,6 +27,8 @@ from pref_learning_ros.core.blas_threads import single_thread
 from pref_learning_ros.core.learning import Answer, answer_for, NoQueryError, Query
 from pref_learning_ros.core.lookahead_kernels import masses_of, outcome_masses, PairCache
 from pref_learning_ros.core.methods import LOOKAHEAD_METHODS
+from pref_learning_ros.core.model import utility
+from pref_learning_ros.core.queries import RowAnswer
 
 LIKELIHOODS = ('logistic', 'pmodel')
 REGRETS = ('difference', 'ratio')
@@ -209,12 +211,14 @@ class LookaheadLearner:
 
     ``Query.i``/``Query.j`` are bank weight indices (one representative weight per path), as for
     ``learning.Learner``, so the nodes and ``Session`` treat both alike. No randomness: the state
-    follows from ``bank``, ``settings`` and ``history``, and ``replay`` rebuilds it exactly.
+    follows from ``bank``, ``settings``, ``carried`` and ``history``, and ``replay`` rebuilds it
+    exactly. ``carried`` holds answers given on other banks of the same weights, as feature rows
+    (``queries.RowAnswer``, see ``carry``): they enter the belief first and are not ``history``.
     """
 
     def __init__(self, bank: Bank, settings: LookaheadSettings = LookaheadSettings(),
-                 history: Optional[list[Answer]] = None):
-        self.bank, self.settings = bank, settings
+                 history: Optional[list[Answer]] = None, carried: Sequence[RowAnswer] = ()):
+        self.bank, self.settings, self.carried = bank, settings, tuple(carried)
         pmodel = settings.likelihood == 'pmodel'
         self._temps = np.array([1.0] if pmodel else settings.temperatures, dtype=float)
         self._regrets = regret_matrix(bank, settings.regret)              # acquisition loss
@@ -230,6 +234,9 @@ class LookaheadLearner:
         self._pair_cache = PairCache(self._util, self._temps, settings.nu)   # answer-independent
         self.history: list[Answer] = []
         self._pending: Optional[Query] = None
+        for r in self.carried:
+            self._add(utility(r.a, bank.weights, bank.sense), utility(r.b, bank.weights,
+                                                                      bank.sense), r.choice)
         for a in history or []:
             self._apply(a)
 
@@ -239,7 +246,7 @@ class LookaheadLearner:
 
     def replayed(self, history: list[Answer]) -> 'LookaheadLearner':
         """Return a fresh learner with these settings that has replayed ``history``."""
-        return LookaheadLearner(self.bank, self.settings, list(history))
+        return LookaheadLearner(self.bank, self.settings, list(history), self.carried)
 
     # -- belief -------------------------------------------------------------------------------
     @property
@@ -331,12 +338,16 @@ class LookaheadLearner:
         n = self.bank.size
         if not (0 <= a.i < n and 0 <= a.j < n) or a.choice not in (0, 1, 2):
             raise ValueError(f'answer {a} does not fit this bank')
-        st = self.settings
-        ua, ub = self._util[self.bank.path_of[a.i]], self._util[self.bank.path_of[a.j]]
-        ll = answer_loglik((ua - ub)[:, None], np.maximum(np.abs(ua), np.abs(ub))[:, None],
-                           a.choice, st.likelihood, self._temps[None, :], st.nu, st.p, st.rel)
-        self._log_post = self._log_post + ll
+        self._add(self._util[self.bank.path_of[a.i]], self._util[self.bank.path_of[a.j]],
+                  a.choice)
         self.history.append(a)
+
+    def _add(self, ua: np.ndarray, ub: np.ndarray, choice: int) -> None:
+        """Add one answer's log-likelihood, given path A's and B's utilities over Ω."""
+        st = self.settings
+        ll = answer_loglik((ua - ub)[:, None], np.maximum(np.abs(ua), np.abs(ub))[:, None],
+                           choice, st.likelihood, self._temps[None, :], st.nu, st.p, st.rel)
+        self._log_post = self._log_post + ll
         self._pending = None
 
 

@@ -3,6 +3,8 @@ A question and its answer: the objects every learner and the session share.
 
 A ``Query`` names two bank entries shown as path A and path B; an ``Answer`` records which was
 preferred (0: A, 1: B, 2: about the same). ``answer_for`` checks an answer against the open query.
+A ``RowAnswer`` is an answer given on another bank, kept as the two paths' feature rows: it says
+the same about the weights on every bank that plans them (``carry``).
 """
 
 from __future__ import annotations
@@ -10,7 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional
 
-__all__ = ['Answer', 'answer_for', 'NoQueryError', 'Query']
+import numpy as np
+
+__all__ = ['Answer', 'answer_for', 'NoQueryError', 'Query', 'RowAnswer']
 
 
 class NoQueryError(RuntimeError):
@@ -36,6 +40,27 @@ class Answer:
     i: int
     j: int
     choice: int
+
+
+@dataclass(frozen=True)
+class RowAnswer:
+    """An answer as feature rows: path A's ``a``, path B's ``b``, 0 (A), 1 (B) or 2 (the same)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    choice: int
+
+    def __post_init__(self) -> None:
+        a, b = np.asarray(self.a, dtype=float), np.asarray(self.b, dtype=float)
+        if a.ndim != 1 or a.shape != b.shape:
+            raise ValueError(f'an answer needs two feature rows of one length, got {a.shape} '
+                             f'and {b.shape}')
+        if self.choice not in (0, 1, 2):
+            raise ValueError(f'choice must be 0 (A), 1 (B) or 2 (about the same), '
+                             f'got {self.choice!r}')
+        object.__setattr__(self, 'a', a)
+        object.__setattr__(self, 'b', b)
+        object.__setattr__(self, 'choice', int(self.choice))
 
 
 def answer_for(pending: Optional[Query], query_id: int, choice: int) -> Answer:

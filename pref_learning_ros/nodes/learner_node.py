@@ -104,7 +104,7 @@ class LearnerNode(GuardedNode):
                     read_only=True, lo=0, hi=len(scen.start_goal_pairs) - 1,
                     integer=True)).value
             self.nav = NavOutputs(self, scen, self.frame_id, pair, self._publish_pair,
-                                  self._reject, self._note)
+                                  self._reject, self._note, self.method)
         self._status()
         self.get_logger().info(f'{scen.name}: building Ω of {self.bank_size} weights '
                                f'(seed {self.seed}, run {self.run}) through the planner')
@@ -327,8 +327,8 @@ class LearnerNode(GuardedNode):
         if self.nav is not None:
             q = s.current
             paths = None if q is None else query_paths(self.bank, s.learner, q)
-            self.nav.on_session(self.weights, self.bank, s.learner.history, s.iteration + 1,
-                                self.p, self.form, s.learner.estimate(), paths)
+            self.nav.on_session(self.weights, self.bank, s.learner, s.iteration + 1,
+                                s.learner.estimate(), paths)
         self._status()
 
     @guarded('answer')
@@ -342,7 +342,7 @@ class LearnerNode(GuardedNode):
         except ValueError as exc:
             self._reject('answer', str(exc))
             return
-        if self.nav is not None and self.nav.owns_answers and not answer.is_undo:   # goal_pose
+        if self.nav is not None and self.nav.owns_answers:   # goal_pose: answers and undo
             try:
                 self._note(self.nav.on_answer(qid, choice))
             except ValueError as exc:

@@ -7,9 +7,11 @@ not the scenario file's, a live ``zone_mask`` read with the scenario's value -> 
 
 ``NavOutputs`` (learner): ``goal_pose`` (RViz *2D Goal Pose*), ``initialpose`` (*2D Pose
 Estimate*) and ``amcl_pose`` set the start-goal pair; a new pair opens a new query context
-that keeps every answer (``PairContexts``). Latched outputs: ``preference_mask`` (the learned
-cost mask, map geometry, see ``environments/map/mask.py``), ``preferred_plan`` (the path the
-estimate prefers, dense, map frame) and ``markers`` (zones with weights, query A/B, start, goal).
+that keeps every answer (``PairContexts``, which follows the node's learner: a bank or lookahead
+method; an MH sample method refuses to start on a map scenario). Latched outputs:
+``preference_mask`` (the learned cost mask, map geometry, see ``environments/map/mask.py``),
+``preferred_plan`` (the path the estimate prefers, dense, map frame) and ``markers`` (zones
+with weights, query A/B, start, goal).
 They are published ``OUTPUT_DELAY`` seconds after the latest estimate, so quick answers are not
 held up by messages that the next answer would replace at once.
 """
@@ -26,6 +28,7 @@ from msg_adapters.paths import path_to_msg
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.core.bank import Bank
+from pref_learning_ros.core.carry import check_carries
 from pref_learning_ros.core.model import Path
 from pref_learning_ros.environments.map.contexts import PairContexts
 from pref_learning_ros.environments.map.mask import preference_mask
@@ -96,7 +99,10 @@ class NavOutputs:
 
     def __init__(self, node: Node, scenario: MapScenario, frame_id: str, pair: int,
                  publish_query: Callable[[Path, Path, int], None],
-                 rejected: Callable[[str, str], None], accepted: Callable[[str], None]):
+                 rejected: Callable[[str, str], None], accepted: Callable[[str], None],
+                 method: Optional[str] = None):
+        if method is not None:
+            check_carries(method)                 # an MH learner cannot follow the robot's pairs
         self.node, self.frame_id = node, frame_id
         self._publish_query, self._rejected, self._accepted = publish_query, rejected, accepted
         if not 0 <= pair < len(scenario.start_goal_pairs):
@@ -118,7 +124,7 @@ class NavOutputs:
         self.map_input = MapInput(node, scenario, self._on_new_map, rejected)
         self._timer = node.create_timer(OUTPUT_DELAY, self._flush)
         self._timer.cancel()
-        self._session: Optional[tuple] = None      # (weights, bank, history, next id, p, form)
+        self._session: Optional[tuple] = None      # (weights, bank, learner, history, next id)
 
     @property
     def scenario(self) -> MapScenario:
@@ -184,28 +190,31 @@ class NavOutputs:
         self.start, self.goal = start, goal
         x, y = goal
         if self.contexts is None:                 # the first goal: the session's answers so far
-            weights, first, history, next_id, p, form = self._session
-            self.contexts = PairContexts(weights, p, form)
+            weights, first, learner, history, next_id = self._session
+            self.contexts = PairContexts(weights, learner=learner)
             self.contexts.seed(first, history, next_id)
         q = self.contexts.open_context(bank)
         self._accepted(f'new start-goal pair {self.contexts.active}: goal ({x:.2f}, {y:.2f}), '
                        f'{bank.n_paths} distinct paths, {len(self.contexts.answers)} answers kept')
         self._ask(q)
 
-    def on_session(self, weights: np.ndarray, bank: Bank, history: list, next_id: int,
-                   p: float, form: str, estimate: np.ndarray,
-                   query: Optional[tuple[Path, Path]]) -> None:
+    def on_session(self, weights: np.ndarray, bank: Bank, learner: Any, next_id: int,
+                   estimate: np.ndarray, query: Optional[tuple[Path, Path]]) -> None:
         """Follow the plain session (file pair) until a goal arrives; publish its results."""
         if self.contexts is not None:
             return
-        self._session = (np.asarray(weights), bank, list(history), next_id, p, form)
+        self._session = (np.asarray(weights), bank, learner, list(learner.history), next_id)
         self.publish(estimate, query)
 
-    def on_answer(self, query_id: Optional[int], choice: int) -> str:
-        """Apply an answer on the active robot-given pair (``ValueError``: changes nothing)."""
-        q = self.contexts.submit(query_id, choice)
-        self._ask(q)
-        return f"accepted {query_id or ''}:{'AB'[choice]} on pair {self.contexts.active}"
+    def on_answer(self, query_id: Optional[int], choice: Optional[int]) -> str:
+        """Apply an answer (None: undo) on the active robot-given pair (``ValueError``: none)."""
+        c = self.contexts
+        if choice is None:
+            last = c.answers[-1].query_id if c.answers else None
+            self._ask(c.undo(query_id))
+            return f'undid the answer to query {last} on pair {c.active}; asking it again'
+        self._ask(c.submit(query_id, choice))
+        return f"accepted {query_id or ''}:{'AB='[choice]} on pair {c.active}"
 
     def _ask(self, q) -> None:
         c = self.contexts

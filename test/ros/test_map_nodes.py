@@ -115,6 +115,14 @@ def test_map_goal_pose_mask_and_markers(session):
     answer.publish(String(data='A'))
     assert graph.spin_until(lambda: 'on pair 1' in _status(probe, 'query/status').get('last', ''))
     assert learner.nav.contexts.answers[-1].context == 1
+    assert type(learner.nav.contexts.learner) is type(learner.session.learner)   # lookahead
+    n, q = len(learner.nav.contexts.answers), learner.nav.contexts.current.id
+    answer.publish(String(data='same'))                # "about the same" on a robot pair too
+    assert graph.spin_until(lambda: 'accepted :=' in _status(probe, 'query/status')['last'])
+    answer.publish(String(data=f'{q} undo'))           # undo on the pair, not the file's session
+    assert graph.spin_until(lambda: f'undid the answer to query {q} on pair 1' in
+                            _status(probe, 'query/status')['last'])
+    assert len(learner.nav.contexts.answers) == n and learner.nav.contexts.current.id == q
     late = graph.add(Probe, name='late', topics={'preference_mask': OccupancyGrid,
                                                  'markers': MarkerArray})
     assert graph.spin_until(lambda: late.got['preference_mask'] and late.got['markers'])
@@ -169,3 +177,10 @@ def test_bad_map_is_rejected_and_the_old_one_kept(session):
     assert graph.spin_until(lambda: _events(probe, 'planner/status', 'rejected'))
     st = _events(probe, 'planner/status', 'rejected')[-1]
     assert st['input'] == 'map' and 'keeping the previous map' in st['reason']
+
+
+def test_an_mh_method_refuses_to_start_on_a_map(graph, tmp_path):
+    params = [Parameter('scenario', value=str(scenario_file(tmp_path))),
+              Parameter('method', value='entropy')]
+    with pytest.raises(ValueError, match="method 'entropy' learns from MH samples"):
+        graph.add(LearnerNode, parameter_overrides=params)

@@ -2,55 +2,68 @@
 One belief over Ω shared by many start-goal pairs (query contexts) on one map.
 
 Every context plans the *same* sampled weights for its own start and goal, so an answer given on
-one pair is a statement about those weights that holds on every pair. The p-model posterior is
-computed from all answers' (preferred, other) feature rows, whatever pair they were asked on;
-queries are chosen by maximum regret over the *active* pair's bank. Only public core functions
-are used (``log_posterior``, ``select_max_regret``, ``posterior_mean``), so the state still
-follows from the banks and the answer history: undo is a replay of all but the last answer.
+one pair is a statement about those weights that holds on every pair: which of two feature rows
+the user prefers, or that they are about the same. The active pair's learner is the node's
+learner (same kind and settings: a bank ``Learner`` or a ``LookaheadLearner``) built on the
+active pair's bank by ``core.carry.on_bank``: the answers given on other pairs enter it as
+feature rows, the answers on the active pair are its history. Without a learner to follow, the
+contexts use the p-model maximum-regret ``Learner``. The state follows from the banks and the
+answers, so undo is a replay of all but the last answer.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 from pref_learning_ros.core.bank import Bank
-from pref_learning_ros.core.learning import (Answer, log_posterior, NoQueryError, pair_regret,
-                                             posterior_mean, Query, select_max_regret)
+from pref_learning_ros.core.carry import on_bank, row_answers
+from pref_learning_ros.core.learning import Answer, Learner, NoQueryError, Query
+from pref_learning_ros.core.queries import RowAnswer
 
 
 @dataclass(frozen=True)
 class PairAnswer:
-    """An answer on context ``context``: the features of the preferred and the other path."""
+    """An answer on context ``context``: path A's and B's features and the choice (``row``)."""
 
     context: int
     query_id: int
-    preferred: np.ndarray
-    other: np.ndarray
+    row: RowAnswer
+
+    @property
+    def choice(self) -> int:
+        return self.row.choice
 
 
 class PairContexts:
-    """Answers across pairs, the active pair's bank, and its open query."""
+    """Answers across pairs, the active pair's bank, learner and open query."""
 
-    def __init__(self, weights: np.ndarray, p: float, form: str = 'excess'):
+    def __init__(self, weights: np.ndarray, p: float = 0.85, form: str = 'excess',
+                 learner: Optional[Any] = None):
+        """
+        Follow ``learner``'s kind and settings on every pair (None: p-model maximum regret).
+
+        ``p`` and ``form`` are only the default learner's; a given learner keeps its own.
+        """
         self.weights = np.asarray(weights, dtype=float)
         self.p, self.form = float(p), form
+        self.template = learner
         self.banks: list[Bank] = []
         self.answers: list[PairAnswer] = []
+        self.learner: Optional[Any] = None         # the active pair's learner
         self.current: Optional[Query] = None
-        self._symmetric: Optional[np.ndarray] = None
         self._next_id = 1
 
     def seed(self, bank: Bank, answers: Sequence[Answer], first_id: int) -> None:
         """Take the answers a plain session gave on ``bank`` as context 0."""
         self._check(bank)
         self.banks.append(bank)
-        feats = bank.features
-        for a in answers:
-            fa, fb = feats[bank.path_of[a.i]], feats[bank.path_of[a.j]]
-            pref, other = (fa, fb) if a.choice == 0 else (fb, fa)
-            self.answers.append(PairAnswer(0, a.query_id, pref, other))
+        if self.template is None:
+            self.template = Learner(bank, p=self.p, form=self.form)
+        self.learner = on_bank(self.template, bank, (), answers)
+        rows = row_answers(bank, answers)
+        self.answers += [PairAnswer(0, a.query_id, r) for a, r in zip(answers, rows)]
         self._next_id = max(self._next_id, int(first_id))
 
     def _check(self, bank: Bank) -> None:
@@ -67,27 +80,25 @@ class PairContexts:
         return self.banks[-1]
 
     def log_posterior(self) -> np.ndarray:
-        """Return the p-model log posterior over Ω from every answer on every pair."""
-        if not self.answers:
-            return np.zeros(self.weights.shape[0])
-        pref = np.array([a.preferred for a in self.answers])
-        other = np.array([a.other for a in self.answers])
-        return log_posterior(self.weights, pref, other, self.bank.sense, self.p)
+        """Return the log posterior over Ω from every answer on every pair (the learner's)."""
+        return np.asarray(self.learner.log_posterior, dtype=float)
+
+    def posterior(self) -> np.ndarray:
+        return np.asarray(self.learner.posterior, dtype=float)
 
     def estimate(self) -> np.ndarray:
-        return posterior_mean(self.weights, self.log_posterior())
+        return self.learner.estimate()
 
     def open_context(self, bank: Bank) -> Optional[Query]:
         """Make ``bank`` (a new pair's plans for the same weights) active; return its query."""
         self._check(bank)
-        self.banks.append(bank)
-        self._symmetric = pair_regret(bank, self.form) if bank.size <= 2048 else None
+        self.banks.append(bank)                  # every answer so far is on another pair now
+        self.learner = on_bank(self.template, bank, [a.row for a in self.answers])
         return self._select()
 
     def _select(self) -> Optional[Query]:
         try:
-            s = select_max_regret(self.bank, self.log_posterior(), self.form,
-                                  symmetric=self._symmetric)
+            s = self.learner.select()
         except NoQueryError:
             self.current = None
             return None
@@ -101,19 +112,24 @@ class PairContexts:
             raise ValueError('no query is open on this start-goal pair')
         if query_id is not None and query_id != q.id:
             raise ValueError(f'query {query_id} is not the current query ({q.id})')
-        if choice not in (0, 1):
-            raise ValueError('on a start-goal pair from the robot, answer A or B')
-        feats = self.bank.features
-        fa, fb = feats[self.bank.path_of[q.i]], feats[self.bank.path_of[q.j]]
-        pref, other = (fa, fb) if choice == 0 else (fb, fa)
-        self.answers.append(PairAnswer(self.active, q.id, pref, other))
+        if choice not in (0, 1, 2):
+            raise ValueError(f'choice must be 0 (A), 1 (B) or 2 (about the same), got {choice!r}')
+        pending = self.learner.select()
+        row = RowAnswer(*self.learner.query_features(pending), choice)
+        self.learner.answer(pending.id, choice)
+        self.answers.append(PairAnswer(self.active, q.id, row))
         self._next_id = q.id + 1
         return self._select()
 
-    def undo(self) -> Optional[Query]:
+    def undo(self, query_id: Optional[int] = None) -> Optional[Query]:
         """Drop the last answer given on the active pair and ask its query again."""
         if not self.answers or self.answers[-1].context != self.active:
             raise ValueError('nothing to undo on this start-goal pair')
-        last = self.answers.pop()
+        last = self.answers[-1]
+        if query_id is not None and query_id != last.query_id:
+            raise ValueError(f'undo names query {query_id}, the last answered is '
+                             f'{last.query_id}')
+        self.answers.pop()
+        self.learner = self.learner.replayed(self.learner.history[:-1])
         self._next_id = last.query_id
         return self._select()
