@@ -1,12 +1,12 @@
 """
-Learner node: builds Ω through the planner, then asks maximum-regret queries.
+Learner node: builds Ω through the planner, then asks its learner's queries (``method``).
 
 Ω is sampled exactly as ``experiment.run_once`` samples it (``run_streams(seed, run).bank``),
 its paths come from any planner node over ``planner/request`` / ``planner/reply``, and every
-answer on ``query/answer`` goes through ``Session.submit``. The whole state follows from Ω and
-the answer history: parameter ``history`` replays one, and with a ``session`` name every
-accepted answer (and ``undo``) is journaled before it is acknowledged, so a learner started
-again with the same session resumes exactly where it was (docs/reliability.md).
+answer on ``query/answer`` goes through ``Session.submit``. The state follows from Ω and the
+answers: parameter ``history`` replays them (all or none), and with a ``session`` name every
+accepted answer (and ``undo``) is journaled before it is acknowledged, so a learner restarted
+with the same session resumes exactly where it was (docs/reliability.md).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ import yaml
 from .common import (declare_scenario_streams, describe, guarded, GuardedNode, LATCHED,
                      run_node, trusted, VOLATILE)
 from .learner_params import ANSWERS, declare_learner_parameters, REPLIES
-from .learner_support import LETTERS, RequestPlan, status_doc, waiting_reason
+from .learner_support import LETTERS, replay_history, RequestPlan, status_doc, waiting_reason
 from .nav_outputs import NavOutputs
 
 
@@ -281,12 +281,14 @@ class LearnerNode(GuardedNode):
                 self._status()
                 return
             self.get_logger().info(self._last)
-        for text in self.history_in:
-            try:
-                a = self.session.submit(*text)
-            except ValueError as exc:
-                self.get_logger().error(f'history entry {text!r} does not replay: {exc}')
-                break
+        try:                                        # all or nothing: no partial replay
+            replayed = replay_history(self.session, self.history_in, self.cfg['history'])
+        except ValueError as exc:
+            self.session, self.failed = None, str(exc)
+            self.get_logger().error(self.failed)
+            self._status()
+            return
+        for a in replayed:
             self._journal('answer', a, 'history parameter')
         if self.history_in:
             self._last += f'; replayed {self.session.iteration} answers'
@@ -385,8 +387,7 @@ class LearnerNode(GuardedNode):
             self._journal('undo', hist[-1], source)
         except OSError as exc:
             raise AnswerRejected(f'the journal cannot be written ({exc}); undo not done')
-        a = self.session.undo()
-        self.accepted += 1
+        a, self.accepted = self.session.undo(), self.accepted + 1
         self.ack = f'{a.query_id}:undo'
         self._last = f'undid the answer to query {a.query_id}; asking it again'
 

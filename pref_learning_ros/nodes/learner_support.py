@@ -67,6 +67,24 @@ class RequestPlan:
         self.last_progress = now
 
 
+def replay_history(session: Any, answers: list, texts: list[str]) -> list:
+    """
+    Submit every parsed ``history`` answer to a fresh ``session``; return the applied answers.
+
+    A history that parses but does not replay (a stale or repeated id, an answer after the
+    session ended) raises ``ValueError`` naming the entry, so the node refuses the whole
+    history rather than run on part of it.
+    """
+    applied = []
+    for k, a in enumerate(answers):
+        try:
+            applied.append(session.submit(*a))
+        except ValueError as exc:
+            raise ValueError(f'history entry {k + 1} of {len(answers)} ({texts[k]!r}) does '
+                             f'not replay: {exc}; the session is not started') from None
+    return applied
+
+
 def waiting_reason(now: float, *, building: bool, asking: bool, has_planner: bool,
                    since: float, planner_timeout: float, answer_timeout: float,
                    query_opened: Optional[float]) -> Optional[str]:

@@ -252,6 +252,16 @@ def test_history_parameter_rebuilds_the_same_state(graph):
         probe.last('query/summary'))['query_id'] == 4)
 
 
+def test_a_history_that_parses_but_does_not_replay_starts_no_session(graph):
+    # '1:A' twice: the second names a query that is no longer open; nothing is half-applied
+    probe, learner, _ = start(graph, proxy=False, learner_kw={'history': ['1:A', '2:B', '2:A']})
+    assert graph.spin_until(lambda: status(probe).get('state') == 'failed', timeout=15)
+    doc = status(probe)
+    assert "history entry 3 of 3 ('2:A') does not replay" in doc['reason']
+    assert learner.session is None and doc.get('query_id') is None
+    assert not probe.got['query/features']                    # no query was ever asked
+
+
 def _bad_features():
     f = np.ones((2, len(NAMES)))
     nan = f.copy()
