@@ -1,0 +1,57 @@
+"""The array cache: aligned ``.npz`` files, memory-mapped reads, old files realigned, JSON."""
+
+import numpy as np
+from pref_learning_ros.cache import (ALIGN, cached_arrays, cached_json, load_arrays, read_json,
+                                     save_arrays, StaleCacheError)
+import pytest
+
+ARRAYS = {'a': np.arange(7, dtype=np.int8), 'b': np.linspace(0.0, 1.0, 3003).reshape(1001, 3),
+          'fortran': np.asfortranarray(np.arange(20.0).reshape(5, 4)), 'x': np.array([1.5])}
+
+
+def test_every_array_is_aligned_and_maps_read_only_to_the_same_values(tmp_path):
+    f = tmp_path / 'c.npz'
+    save_arrays(f, 'k', {'s': 1}, ARRAYS)
+    with np.load(f) as plain:                        # still a standard .npz
+        assert set(plain.files) == set(ARRAYS) | {'__meta__'}
+    mapped = load_arrays(f, 'k', tuple(ARRAYS), mmap=True)
+    for name, a in ARRAYS.items():
+        m = mapped[name]
+        assert isinstance(m, np.memmap) and m.ctypes.data % ALIGN == 0
+        assert np.array_equal(m, a) and m.dtype == a.dtype
+        with pytest.raises(ValueError):
+            m[...] = 0                               # read-only: a worker cannot corrupt it
+    assert mapped['fortran'].flags.f_contiguous
+
+
+def test_an_unaligned_file_from_np_savez_is_read_and_realigned_once(tmp_path):
+    f = tmp_path / 'old.npz'
+    save_arrays(f, 'k', {'s': 1}, ARRAYS)
+    meta = np.load(f)['__meta__']
+    np.savez(f, __meta__=meta, **ARRAYS)              # how files were written before
+    before = load_arrays(f, 'k', tuple(ARRAYS), mmap=True)
+    assert not all(isinstance(a, np.memmap) for a in before.values())     # fell back to reads
+    got = cached_arrays(f, 'k', {'s': 1}, tuple(ARRAYS), build=pytest.fail, mmap=True)
+    assert all(isinstance(a, np.memmap) for a in got.values())
+    assert all(np.array_equal(got[n], ARRAYS[n]) for n in ARRAYS)
+
+
+def test_a_corrupt_mapped_file_is_refused(tmp_path):
+    f = tmp_path / 'c.npz'
+    save_arrays(f, 'k', {}, ARRAYS)
+    raw = bytearray(f.read_bytes())
+    raw[len(raw) // 2] ^= 0xFF                        # a byte inside array b's data
+    f.write_bytes(bytes(raw))
+    with pytest.raises(StaleCacheError):
+        load_arrays(f, 'k', tuple(ARRAYS), mmap=True)
+
+
+def test_cached_json_reads_back_and_recomputes_a_torn_file(tmp_path):
+    calls = []
+    value, hit = cached_json(tmp_path, 'x', [1, 'a'], lambda: calls.append(1) or {'v': 2})
+    assert (value, hit, calls) == ({'v': 2}, False, [1])
+    assert cached_json(tmp_path, 'x', [1, 'a'], pytest.fail) == ({'v': 2}, True)
+    (f,) = tmp_path.glob('x-*.json')
+    f.write_text('{"v": ')
+    assert read_json(tmp_path, 'x', [1, 'a']) is None
+    assert cached_json(tmp_path, 'x', [1, 'a'], lambda: {'v': 3}) == ({'v': 3}, False)
