@@ -19,6 +19,8 @@ import time
 import numpy as np
 from pref_learning_ros.core.bank import Bank
 from pref_learning_ros.core.learning import Learner
+from pref_learning_ros.core.lookahead import LookaheadLearner, VARIANTS
+from pref_learning_ros.core.methods import DEFAULT_METHOD, LOOKAHEAD_METHODS
 from pref_learning_ros.core.session import Session
 from pref_learning_ros.core.users import DeterministicUser, SimulatedUser
 from pref_learning_ros.environments.map.lattice import MapLattice
@@ -59,6 +61,8 @@ def main() -> None:
     ap.add_argument('--bank', type=int, default=200)
     ap.add_argument('--answers', type=int, default=40)
     ap.add_argument('--jobs', type=int, default=2, help='processes planning Ω (default 2)')
+    ap.add_argument('--method', default=DEFAULT_METHOD,
+                    help=f'learner of the session (default {DEFAULT_METHOD}, the node default)')
     args = ap.parse_args()
     grid, zone_of, names = warehouse()
     t0, c0 = time.perf_counter(), cpu()
@@ -87,7 +91,9 @@ def main() -> None:
     print(f'load average while running: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')
     user = SimulatedUser(space.sample(rng, 1)[0], planner.sense, DeterministicUser(),
                          np.random.default_rng(1))
-    session = Session(Learner(bank, p=0.85, seed=0), args.answers)
+    learner = (LookaheadLearner(bank, VARIANTS[args.method]) if args.method in LOOKAHEAD_METHODS
+               else Learner(bank, p=0.85, method=args.method, seed=0))
+    session = Session(learner, args.answers)
     lat_ms = []
     while not session.done:
         q = session.current
@@ -97,7 +103,8 @@ def main() -> None:
         session.submit(q.id, choice)
         lat_ms.append(1e3 * (time.perf_counter() - t1))
     print(f'answer -> next query     median {np.median(lat_ms):.2f} ms, max '
-          f'{np.max(lat_ms):.2f} ms over {len(lat_ms)} answers (target <= 50 ms median)')
+          f'{np.max(lat_ms):.2f} ms over {len(lat_ms)} answers with {args.method} '
+          '(target <= 50 ms median)')
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     print(f'peak memory (max RSS)    {peak:7.0f} MiB in the main process, {child:.0f} MiB in '
