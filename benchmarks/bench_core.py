@@ -4,7 +4,8 @@ Core benchmarks (issue 2): regret selection, its posterior update, and lattice p
 Run with ``./run bench`` or ``python benchmarks/bench_core.py``. Prints medians over repeats;
 the machine is shared, so compare figures from one run rather than across runs. The large
 regret selection is printed beside the previous release's full scan (ac645d6, frozen in
-``test/naive_kernels.py``) on the same bank and posteriors, repeats interleaved, as a ratio.
+``test/naive_kernels.py``) on the same bank and posteriors, repeats interleaved, as a ratio; the
+MH posterior update beside the step-by-step sampler (740ab76, ``test/previous_mh.py``) likewise.
 """
 
 from __future__ import annotations
@@ -24,8 +25,10 @@ sys.path.insert(0, os.path.join(ROOT, 'test'))
 import naive_kernels as previous  # noqa: E402
 import numpy as np  # noqa: E402
 from pref_learning_ros.core.learning import Learner, select_max_regret  # noqa: E402
+from pref_learning_ros.core.mh import mh_samples  # noqa: E402
 from pref_learning_ros.environments import load_scenario  # noqa: E402
 from pref_learning_ros.experiments.simulation import build_bank  # noqa: E402
+import previous_mh  # noqa: E402
 
 
 def timed(fn, repeats: int) -> list[float]:
@@ -82,6 +85,22 @@ def bench_large(scen, n: int, repeats: int) -> None:
               f'{b / a:5.1f}x; peak traced memory {peak:6.1f} MiB; {same}')
 
 
+def bench_mh(d: int, repeats: int) -> None:
+    """One MH update (10 Driver-scale answers, 6,000 proposals) beside the step-by-step one."""
+    answers = np.random.default_rng(d).normal(scale=3.0, size=(10, d))
+    new, old = [], []
+    for r in range(repeats):                # interleaved, the same generator seed for both
+        new += timed(lambda: mh_samples(answers, d, np.random.default_rng(r)), 1)
+        old += timed(lambda: previous_mh.mh_samples(answers, d, np.random.default_rng(r)), 1)
+    same = all(np.array_equal(mh_samples(answers, d, np.random.default_rng(r)),
+                              previous_mh.mh_samples(answers, d, np.random.default_rng(r)))
+               for r in range(3))
+    a, b = statistics.median(new), statistics.median(old)
+    print(f'MH posterior update, d = {d:2d}:                       median {a * 1e3:8.3f} ms'
+          f'   (target <= 20 ms), previous {b * 1e3:.3f} ms -> {b / a:4.2f}x; '
+          f'{"bitwise equal samples" if same else "DIFFERENT samples"}')
+
+
 def bench_planning(scen, repeats: int) -> float:
     rng = np.random.default_rng(2)
     w = scen.weight_space.sample(rng, 200)
@@ -100,6 +119,8 @@ def main() -> None:
     small = bench_small(scen, 20)
     print(f'regret selection + posterior update, |Omega| = 200:   median {small * 1e3:8.3f} ms'
           f'   (target <= 1 ms)')
+    for d in (4, 10):
+        bench_mh(d, args.repeats * 4)
     bench_large(scen, args.large, args.repeats)
     plan = bench_planning(scen, args.repeats * 3)
     print(f'200 optimal Mobile-S paths:                            median {plan:8.3f} s'

@@ -11,6 +11,7 @@ term (``log_tie``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 from typing import Callable, Optional
 
 import numpy as np
@@ -66,10 +67,10 @@ def mh_samples(psi_rows: np.ndarray, dim: int, rng: np.random.Generator,
     if same is not None and same.size:            # "about the same" answers: the tie term too
         return _chain(lambda w: float(log_likelihood(w, psi, same)[0]),
                       float(log_likelihood(np.zeros(dim), psi, same)[0]), dim, rng, cone,
-                      settings)
+                      settings, psi, same)
     return _chain(lambda w: float(_log_sigmoid(psi @ w).sum()) if psi.size else 0.0,
                   float(log_likelihood(np.zeros(dim), psi)[0]) if psi.size else 0.0,
-                  dim, rng, cone, settings)
+                  dim, rng, cone, settings, psi, np.empty((0, dim)))
 
 
 def _log_sigmoid(z: np.ndarray) -> np.ndarray:
@@ -78,23 +79,164 @@ def _log_sigmoid(z: np.ndarray) -> np.ndarray:
 
 
 def _chain(log_target: Callable[[np.ndarray], float], lx: float, dim: int,
-           rng: np.random.Generator, cone: Optional[np.ndarray], settings: MHSettings
-           ) -> np.ndarray:
-    """Run the random-walk chain from ``x0 = 0`` (log target ``lx`` there); keep M states."""
+           rng: np.random.Generator, cone: Optional[np.ndarray], settings: MHSettings,
+           psi: np.ndarray, same: np.ndarray) -> np.ndarray:
+    """
+    Run the random-walk chain from ``x0 = 0`` (log target ``lx`` there); keep M states.
+
+    The chain is the one step-by-step loop of ``y = x + step_t``, accept if ``|y|² ≤ 1``, in
+    the cone and ``log u_t < log p(y) − log p(x)``, run ``_TREE_DEPTH`` steps at a time
+    (``_Walk``). The states are re-added exactly as that loop adds them, so the samples are
+    bitwise those of the loop for the same ``rng``.
+    """
     n_steps = settings.burn + settings.thin * settings.samples
     steps = rng.normal(scale=settings.step, size=(n_steps, dim))
     log_u = np.log(rng.random(n_steps))
-    x = np.zeros(dim)
+    walk = _Walk(log_target, lx, steps, log_u, cone, psi, same)
+    t = 0
+    while t < n_steps:
+        k = min(_TREE_DEPTH, n_steps - t)
+        walk.block(t, k)
+        t += k
+    acc = np.asarray(walk.accepted, dtype=np.intp)
+    # state after m acceptances: 0 + s_a1 + … + s_am, added left to right as the loop adds them
+    states = np.add.accumulate(np.vstack((np.zeros((1, dim)), steps[acc])), axis=0)
+    at = np.arange(settings.burn, n_steps)
+    at = at[(at - settings.burn + 1) % max(settings.thin, 1) == 0]
     kept = np.empty((settings.samples, dim))
-    g = None if cone is None else np.atleast_2d(cone)
-    k = 0
-    for t in range(n_steps):
-        y = x + steps[t]
-        if y @ y <= 1.0 and (g is None or np.all(g @ y >= 0.0)):
-            ly = log_target(y)
-            if log_u[t] < ly - lx:
-                x, lx = y, ly
-        if t >= settings.burn and (t - settings.burn + 1) % settings.thin == 0:
-            kept[k] = x
-            k += 1
+    kept[:at.size] = states[np.searchsorted(acc, at, side='right')]
     return kept
+
+
+_TREE_DEPTH = 7        # chain steps decided per vectorised block (2^7 − 1 candidate states)
+_MARGIN = 1e-9         # a decision this close to its threshold is re-run exactly
+_SYNC = 16             # blocks between re-derivations of the state from the exact sum
+
+
+@functools.lru_cache(maxsize=None)
+def _tree(k: int) -> np.ndarray:
+    """
+    Return the ``(k, 2^k − 1)`` 0/1 matrix of every proposal the next ``k`` steps can make.
+
+    Column ``2^j − 1 + s`` is the proposal of step ``j`` from the state reached by the decisions
+    ``s`` (bit ``i`` set: step ``i`` accepted): that state is reached again, once step ``j`` is
+    accepted, as ``s + 2^j``, so the log target of state ``s > 0`` sits in column ``s − 1``.
+    """
+    rows = np.zeros((k, (1 << k) - 1))
+    for j in range(k):
+        for s in range(1 << j):
+            r = (1 << j) - 1 + s
+            rows[:j, r] = [(s >> i) & 1 for i in range(j)]
+            rows[j, r] = 1.0
+    return rows
+
+
+class _Walk:
+    """
+    The chain between blocks: its state, the log target there and the accepted step indices.
+
+    A block of ``k`` steps evaluates, vectorised and to within rounding, ``|y|²``, the log
+    target and the cone margins of all ``2^k − 1`` proposals those steps can make (``_tree``),
+    from the projections ``[ψ·y, −ψ·y, Σψ·y, ties, cone, y]`` of every step drawn at once,
+    then follows the decisions actually taken. A decision within ``_MARGIN`` of its threshold
+    (far beyond the rounding of either evaluation), or on non-finite input, is taken by
+    ``exact``: the step-by-step loop's own test on the exact state, so every decision is the
+    loop's. The approximate state is re-derived from the exact one every ``_SYNC`` blocks.
+    """
+
+    def __init__(self, log_target: Callable[[np.ndarray], float], lx0: float,
+                 steps: np.ndarray, log_u: np.ndarray, cone: Optional[np.ndarray],
+                 psi: np.ndarray, same: np.ndarray) -> None:
+        self.log_target, self.lx0 = log_target, lx0
+        self.steps, self.log_u = steps, log_u.tolist()
+        self.g = None if cone is None else np.atleast_2d(cone)
+        dim = steps.shape[1]
+        g = np.empty((0, dim)) if self.g is None else self.g
+        g = g[np.any(g != 0.0, axis=1)]  # a zero row passes every y exactly
+        n, ns, nc = len(psi), len(same), len(g)
+        self.cols = (n, 2 * n, 2 * n + 1, 2 * n + 1 + ns, 2 * n + 1 + ns + nc)
+        self.w = np.hstack((psi.T, -psi.T, psi.sum(axis=0)[:, None], same.T,
+                            (g / np.abs(g).sum(axis=1, keepdims=True)).T, np.eye(dim)))
+        self.proj = np.ascontiguousarray((steps @ self.w).T)
+        self.coef = np.concatenate((np.full(n, 0.5), np.full(n, -1.0)))
+        self.ones_d = np.ones(dim)
+        self.tie = np.ones(ns)
+        self.base = np.zeros(self.w.shape[1])      # projections of the state (approximate)
+        self.fx = lx0                    # log target at the state, to within rounding
+        self.lx: Optional[float] = lx0   # the loop's exact value there (None: not computed)
+        self.x, self.synced, self.blocks = np.zeros(dim), 0, 0   # exact state at a sync
+        self.accepted: list[int] = []
+        # |log target error| << this for states in the ball (|w·ψ| <= |ψ|_1, 1-Lipschitz terms)
+        self.tol = _MARGIN * (8.0 + 4.0 * (np.abs(psi).sum() + np.abs(same).sum())
+                              + 4.0 * (n + ns))
+
+    def approx(self, t0: int, k: int) -> tuple:
+        """Return the projections, ``|y|²``, log target and least cone margin of each row."""
+        zz = self.base[:, None] + self.proj[:, t0:t0 + k] @ _tree(k)   # one column per row
+        n, n2, n3, n4, n5 = self.cols
+        buf = np.empty((n2, zz.shape[1]))
+        np.minimum(zz[:n], zz[n:n2], out=buf[:n])          # −|ψ·y|
+        np.exp(buf[:n], out=buf[n:])
+        np.log1p(buf[n:], out=buf[n:])
+        f = self.coef @ buf                 # Σ log σ(z) − Σz/2: Σ −|z|/2 − log1p(exp(−|z|))
+        f += 0.5 * zz[n2]
+        if n4 > n3:
+            f += self.tie @ log_tie(zz[n3:n4])
+        c = memoryview(zz[n4:n5].min(axis=0)) if n5 > n4 else None
+        return zz, memoryview(self.ones_d @ np.square(zz[n5:])), memoryview(f), c
+
+    def block(self, t0: int, k: int) -> None:
+        """Take the decisions of steps ``t0 … t0 + k − 1``."""
+        zz, nrm, f, c = self.approx(t0, k)
+        lo, hi, tol, log_u = 1.0 - _MARGIN, 1.0 + _MARGIN, self.tol, self.log_u
+        s, fx, last = 0, self.fx, -1
+        for j in range(k):
+            r = (1 << j) - 1 + s          # the proposal of step j from the current state
+            if nrm[r] > hi:
+                continue                  # outside the ball: rejected
+            verdict = None
+            if nrm[r] <= lo:
+                cr = c[r] if c is not None else 1.0
+                if cr < -_MARGIN:
+                    verdict = False       # outside the cone
+                elif cr > _MARGIN:
+                    m = f[r] - fx - log_u[t0 + j]
+                    verdict = True if m > tol else False if m < -tol else None
+            if verdict is None:
+                verdict = self.exact(t0 + j)
+            elif verdict:
+                self.lx = None
+                self.accepted.append(t0 + j)
+            if verdict:
+                s += 1 << j
+                fx, last = f[r], r
+        self.fx = fx
+        self.blocks += 1
+        if self.blocks % _SYNC == 0:
+            self.sync()
+        elif last >= 0:
+            self.base = zz[:, last]
+
+    def sync(self) -> np.ndarray:
+        """Bring the exact state up to date (the loop's additions) and re-project it."""
+        if len(self.accepted) > self.synced:
+            rows = self.steps[self.accepted[self.synced:]]
+            self.x = np.add.accumulate(np.vstack((self.x[None], rows)), axis=0)[-1]
+            self.synced = len(self.accepted)
+        self.base = self.x @ self.w
+        return self.x
+
+    def exact(self, t: int) -> bool:
+        """Decide step ``t`` as the step-by-step loop does (the same operations on the same x)."""
+        x = self.sync()
+        y = x + self.steps[t]
+        g = self.g
+        if y @ y <= 1.0 and (g is None or np.all(g @ y >= 0.0)):
+            ly = self.log_target(y)
+            if self.lx is None:           # the loop's value at x: x's own evaluation, repeated
+                self.lx = self.log_target(x) if self.accepted else self.lx0
+            if self.log_u[t] < ly - self.lx:
+                self.lx = ly
+                self.accepted.append(t)
+                return True
+        return False
