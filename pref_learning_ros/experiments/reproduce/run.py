@@ -152,6 +152,7 @@ def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
     >>> res = reproduce(Path('/tmp/rep'), quick=True, envs=['mobile-s'])  # doctest: +SKIP
     >>> sorted(res['environments'])                                     # doctest: +SKIP
     ['mobile-s']
+
     """
     rc = QUICK if quick else FULL
     envs = _checked(envs)
