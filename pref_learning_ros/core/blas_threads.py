@@ -6,12 +6,15 @@ spends more time waking and spinning its threads than computing (measured here: 
 per evaluation, and a second core kept busy). ``single_thread()`` finds the OpenBLAS builds
 already loaded in the process (numpy's and scipy's wheels each bundle one), sets them to one
 thread, and restores the previous counts on exit. Where nothing is found it does nothing.
+``single_threaded_children()`` does the same for processes spawned inside it, through the
+environment their BLAS reads when it loads.
 """
 
 from __future__ import annotations
 
 from contextlib import contextmanager
 import ctypes
+import os
 from typing import Iterator
 
 _NAMES = (('scipy_openblas_set_num_threads64_', 'scipy_openblas_get_num_threads64_'),
@@ -59,3 +62,21 @@ def single_thread() -> Iterator[None]:
     finally:
         for set_fn, n in saved:
             set_fn(n)
+
+
+THREAD_VARS = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')
+
+
+@contextmanager
+def single_threaded_children() -> Iterator[None]:
+    """Start processes spawned in the block with one BLAS thread; restore the environment."""
+    saved = {k: os.environ.get(k) for k in THREAD_VARS}
+    os.environ.update(dict.fromkeys(THREAD_VARS, '1'))
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v

@@ -31,9 +31,10 @@ import multiprocessing as mp
 import os
 from typing import Any, Callable, Iterator, Optional, Sequence
 
+from pref_learning_ros.core.blas_threads import single_threaded_children
+
 Progress = Optional[Callable[[int], None]]
 LOCAL_CLUSTER = 'local'
-THREAD_VARS = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')
 CONNECT_TIMEOUT = '10s'          # how long to wait for a scheduler before giving up
 
 __all__ = ['current_executor', 'DaskExecutor', 'Executor', 'LOCAL_CLUSTER', 'LocalExecutor',
@@ -108,16 +109,8 @@ class LocalExecutor(Executor):
         if self._pool is None:
             # one BLAS thread per worker: a second one only spins on the other worker's core
             # (the Driver planner's pool look-up runs outside its single-thread block)
-            saved = {k: os.environ.get(k) for k in THREAD_VARS}
-            os.environ.update(dict.fromkeys(THREAD_VARS, '1'))
-            try:
+            with single_threaded_children():
                 self._pool = mp.get_context('spawn').Pool(self.jobs)
-            finally:
-                for k, v in saved.items():
-                    if v is None:
-                        os.environ.pop(k, None)
-                    else:
-                        os.environ[k] = v
         return self._pool
 
     def imap(self, fn, items):

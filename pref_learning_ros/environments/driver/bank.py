@@ -18,12 +18,12 @@ used. Writes are atomic (temporary file, then rename).
 
 from __future__ import annotations
 
-import os
 from pathlib import Path as FsPath
 from typing import Any, Optional
 
 import numpy as np
 from pref_learning_ros.cache import cache_dir, cached_arrays, content_key
+from pref_learning_ros.core.blas_threads import single_threaded_children
 from pref_learning_ros.core.model import WeightSpace
 from pref_learning_ros.environments.driver.planner import DriverPlanner, Pool
 from pref_learning_ros.environments.driver.simulator import DriverEnv, random_controls
@@ -68,7 +68,6 @@ def load_pool(env: DriverEnv, size: int, seed: int, directory: Optional[FsPath] 
 # -- the global bank of optimal trajectories ---------------------------------------------------
 
 _WORKER: dict[str, Any] = {}
-_THREAD_VARS = ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')
 
 
 def _init_worker(planner: DriverPlanner) -> None:
@@ -96,17 +95,9 @@ def solve_all(planner: DriverPlanner, weights: np.ndarray, jobs: int = 1,
             import multiprocessing as mp
             # spawned workers, one BLAS thread each: idle BLAS threads would spin and steal
             # the other worker's core (a cached pool travels as a file reference)
-            saved = {k: os.environ.get(k) for k in _THREAD_VARS}
-            os.environ.update(dict.fromkeys(_THREAD_VARS, '1'))
-            try:
+            with single_threaded_children():
                 pool = mp.get_context('spawn').Pool(jobs, initializer=_init_worker,
                                                     initargs=(planner,))
-            finally:
-                for k, v in saved.items():
-                    if v is None:
-                        os.environ.pop(k, None)
-                    else:
-                        os.environ[k] = v
             with pool:
                 for res in pool.imap(_solve, list(weights), chunksize=2):
                     out.append(res)

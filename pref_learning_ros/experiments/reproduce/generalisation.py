@@ -22,8 +22,7 @@ from pref_learning_ros.experiments.reproduce.analysis import correlations
 from pref_learning_ros.experiments.reproduce.config import GEN_PLANNER, ReproConfig
 
 __all__ = ['driver_generalisation_plan', 'driver_generalisation_result', 'GEN_BLOCK',
-           'generalisation_learned', 'generalisation_pairs', 'generalisation_scenarios',
-           'solve_block']
+           'generalisation_learned', 'generalisation_pairs', 'solve_block']
 
 
 def _noisy_estimates(scen: Scenario, w_u: np.ndarray, rng: np.random.Generator,
@@ -145,27 +144,3 @@ def solve_block(case: str, weights: np.ndarray) -> np.ndarray:
 
 
 _GEN_PLANNERS: dict[str, Any] = {}
-
-
-def _driver_solve(scen, weights: np.ndarray, jobs: int, settings: dict) -> np.ndarray:
-    """Features of the optimal trajectories of ``weights`` on a Driver scenario (parallel)."""
-    from pref_learning_ros.environments.driver.bank import solve_all
-    from pref_learning_ros.environments.driver.planner import DriverPlanner
-    planner = DriverPlanner(scen.env, scen.pool(), **settings)
-    controls, _ = solve_all(planner, weights, jobs=jobs)
-    return scen.env.features(controls)
-
-
-def generalisation_scenarios(scen, rc: ReproConfig, jobs: int) -> dict[str, Any]:
-    """
-    Train on the default Driver situation, test on the five others.
-
-    Every estimate's optimal trajectory is found on the training scenario and on each test
-    scenario with the lighter ``GEN_PLANNER`` optimiser, and compared with the user's own
-    optimum there (``driver_generalisation_plan``). ``reproduce`` schedules the same solves
-    as tasks beside the runs (``solve_block``) and gets the same result.
-    """
-    users, est, owner, cases = driver_generalisation_plan(scen, rc)
-    feats = [_driver_solve(load_scenario(name), np.vstack([users, est]), jobs, GEN_PLANNER)
-             for name in cases]
-    return driver_generalisation_result(users, est, owner, feats)
