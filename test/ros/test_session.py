@@ -323,9 +323,11 @@ def test_operator_mode_shows_both_paths_and_takes_keyboard_answers(graph):
     probe, learner, user = start(graph, proxy=False)
     user = graph.add(UserProxyNode, input_stream=keys, output_stream=screen,
                      parameter_overrides=_p(mode='operator'))
-    assert graph.spin_until(lambda: 'Which path is better' in screen.getvalue())
+    # The query is shown as soon as it is complete; it is drawn again on the grid once the
+    # latched map arrives (on a loaded machine the map can come second).
+    assert graph.spin_until(lambda: 'path A' in screen.getvalue())
     view = screen.getvalue()
-    assert '=== query 1 ===' in view and 'path A' in view and 'path B' in view
+    assert '=== query 1 ===' in view and 'path B' in view and 'Which path is better' in view
     assert 'answer_with:' in view and view.count('S ') >= 2 and '##' in view
     typed.write('nonsense\n2:A\nb\n')
     typed.flush()
