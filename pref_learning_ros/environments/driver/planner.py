@@ -89,9 +89,38 @@ class Pool:
         """Return the ``k`` best pool indices for one weight vector (best first) and rewards."""
         r = self.features @ w
         k = min(int(k), r.shape[0])
-        idx = np.argpartition(-r, k - 1)[:k]
-        idx = idx[np.argsort(-r[idx], kind='stable')]
+        idx = _top_without_ties(r, k)
+        if idx is None:                          # ties at the cut: the full partition decides
+            idx = np.argpartition(-r, k - 1)[:k]
+            idx = idx[np.argsort(-r[idx], kind='stable')]
         return idx, r[idx]
+
+
+_SAMPLE = 1 << 14          # rewards the cut-off is first estimated on (a prefix of the pool)
+
+
+def _top_without_ties(r: np.ndarray, k: int) -> Optional[np.ndarray]:
+    """
+    Return the indices of the ``k`` largest of ``r``, best first, or None if ties make it moot.
+
+    The ``k``-th largest of a prefix bounds the ``k``-th largest of all from below, so only the
+    few rewards at or above it need partitioning (a 1M pool: ~500 instead of 10⁶). Without ties
+    the answer is unique, hence exactly what the full ``argpartition`` + stable sort returns;
+    with a tie anywhere in the top ``k`` the caller falls back to that full sort.
+    """
+    if k < 1 or r.shape[0] <= _SAMPLE:
+        return None
+    cut = np.partition(r[:_SAMPLE], _SAMPLE - k)[_SAMPLE - k]
+    if not np.isfinite(cut):
+        return None
+    cand = np.flatnonzero(r >= cut)
+    v = r[cand]
+    sel = np.argpartition(-v, k - 1)[:k]
+    sel = sel[np.argsort(-v[sel], kind='stable')]
+    top = v[sel]
+    if np.count_nonzero(v >= top[-1]) != k or np.any(top[1:] == top[:-1]):
+        return None
+    return cand[sel]
 
 
 def weight_seed(seed: int, w: np.ndarray) -> np.random.Generator:
