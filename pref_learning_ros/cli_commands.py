@@ -147,7 +147,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     t = time.perf_counter()
     with use_executor(_executor(jobs, args.scheduler)):      # one pool for the whole run
         res = reproduce(Path(args.out), quick=args.quick, jobs=jobs, envs=args.env, bar=bar,
-                        ablations=args.ablations, wall=wall)
+                        ablations=args.ablations, wall=wall, study=Path(args.study))
     for env, r in res['environments'].items():
         s = r['summary']
         print(f"{env}: final mean path error regret {s['regret']['path_error']['mean'][-1]:.4f}"

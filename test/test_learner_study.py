@@ -4,7 +4,10 @@ import json
 
 import numpy as np
 from pref_learning_ros.environments import load_scenario
-from pref_learning_ros.experiments.learner_study import Cell, memoise_banks, plan, run_study
+from pref_learning_ros.experiments.learner_study import (Cell, cell_config, cell_records,
+                                                          memoise_banks, plan,
+                                                          reproduction_records, run_study)
+from pref_learning_ros.experiments.reproduce import reproduce
 from pref_learning_ros.experiments.learner_tables import (median_zero_from,
                                                           questions_to_converge,
                                                           stopping_table)
@@ -53,3 +56,26 @@ def test_tiny_study_writes_report_and_json(tmp_path):
     look = [c for c in doc['cells'] if c['method'] == 'lookahead' and c['temperature'] == 1.0
             and c['indifference'] == 0.0][0]
     assert look['p_vs_regret'] is not None and len(look['median']) == 10
+
+
+def test_cells_configured_like_the_reproduction_take_its_records(tmp_path):
+    """The same run_once calls on the same users: borrowed records equal computed ones."""
+    rep = tmp_path / 'rep'
+    reproduce(rep, quick=True, envs=['mobile-s'], jobs=1, ablations=True)
+    shared = reproduction_records(rep / 'cache', ['mobile-s'], quick=True)
+    assert {cfg.method for env, cfg in shared} == {'regret', 'entropy', 'sample-regret',
+                                                   'random'}
+    scen = load_scenario('mobile-s')
+    for method in ('regret', 'entropy'):
+        cell = Cell('mobile-s', method, runs=6, iterations=3)
+        borrowed = shared[('mobile-s', cell_config(cell))]
+        logged = []
+        got = cell_records(scen, cell, tmp_path / 'study', log=logged.append,
+                           borrowed=borrowed)
+        assert "taken from the reproduction's cache" in logged[0]
+        fresh = cell_records(scen, cell, tmp_path / 'fresh', log=logged.append)
+        assert got == fresh and logged[1].endswith('6 runs computed')
+        assert cell_records(scen, cell, tmp_path / 'study', log=logged.append) == got
+    # a cell the reproduction did not run (another temperature) finds nothing to borrow
+    assert ('mobile-s', cell_config(Cell('mobile-s', 'regret', temperature=3.0, runs=6,
+                                          iterations=3))) not in shared

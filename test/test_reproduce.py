@@ -5,6 +5,7 @@ import json
 from pref_learning_ros.cli import main
 from pref_learning_ros.environments import load_scenario
 from pref_learning_ros.errors import ScenarioError
+from pref_learning_ros.experiments.learner_study import run_study
 from pref_learning_ros.experiments.reproduce import reproduce
 from pref_learning_ros.experiments.simulation import run_records, SimulationConfig, summarise
 import pytest
@@ -53,7 +54,10 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path, capsys):
 
 def test_reproduce_quick_with_ablations(tmp_path):
     out = tmp_path / 'rep'
-    assert main(QUICK + ['--out', str(out), '--ablations']) == 0
+    study = tmp_path / 'study'
+    run_study(['mobile-s'], study, runs=2, methods=['regret', 'lookahead'], log=lambda s: None)
+    assert main(QUICK + ['--out', str(out), '--ablations',
+                         '--study', str(study / 'results.json')]) == 0
     env = json.loads((out / 'results.json').read_text())['environments']['mobile-s']
     assert set(env['ablations']) == {'sample-regret', 'regret-literal', 'random'}
     for label, a in env['ablations'].items():
@@ -64,6 +68,14 @@ def test_reproduce_quick_with_ablations(tmp_path):
     report = (out / 'report.md').read_text()
     for label in ('| sample-regret |', '| regret-literal |', '| random |', 'Ablations took'):
         assert label in report
+    # the learner study's tables, read from its results.json, with their headings demoted
+    for label in ('## Learner study (issue 12)', '### Ablation (user temperature 1',
+                  '### Robustness', '### Stopping rule of `lookahead`',
+                  '| mobile-s | `lookahead` |'):
+        assert label in report
+    assert main(QUICK + ['--out', str(out), '--ablations',
+                         '--study', str(tmp_path / 'none.json')]) == 0
+    assert 'No learner study results at' in (out / 'report.md').read_text()
 
 
 def test_reproduce_refuses_an_unknown_environment_before_writing(tmp_path):

@@ -128,9 +128,49 @@ def memoise_banks(scen: Scenario, cache: Optional[FsPath] = None) -> Scenario:
     return scen
 
 
+def cell_config(cell: Cell) -> SimulationConfig:
+    """Return the ``simulate`` configuration of a cell (δ is passed to ``run_once`` apart)."""
+    return SimulationConfig(method=cell.method, runs=cell.runs, iterations=cell.iterations,
+                            seed=cell.seed, temperature=cell.temperature)
+
+
+def reproduction_records(cache: FsPath, envs: Sequence[str], quick: bool = False
+                         ) -> dict[tuple[str, SimulationConfig], list[dict[str, Any]]]:
+    """
+    Return the complete experiments in the reproduction's run cache, by (env, configuration).
+
+    A study cell with the same configuration (T = 1, δ = 0: Entropy, Regret, sample-regret)
+    is the same ``run_once`` calls on the same users, so its records are taken from there
+    instead of being computed a second time (~1.5 CPU-hours on the Driver environments).
+    """
+    from pref_learning_ros.environments.loading import load_scenario
+    from pref_learning_ros.experiments.reproduce.config import (ENVIRONMENTS as PAPER_ENVS,
+                                                                FULL, QUICK)
+    from pref_learning_ros.experiments.reproduce.schedule import plan_work
+    if not cache.is_dir():
+        return {}
+    scens = {e: load_scenario(e) for e in envs if e in PAPER_ENVS}
+    work = plan_work(QUICK if quick else FULL, scens, cache, ablations=True)
+    return {(e.env, e.cfg): [e.records[r] for r in range(e.cfg.runs)]
+            for e in work.experiments if len(e.records) == e.cfg.runs}
+
+
+def _write_cell(path: FsPath, recs: list[dict[str, Any]]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix('.tmp')
+    tmp.write_text(json.dumps(recs))
+    tmp.replace(path)
+
+
 def cell_records(scen: Scenario, cell: Cell, cache: FsPath, jobs: int = 1,
-                 log: Callable[[str], None] = print) -> list[dict[str, Any]]:
-    """Return the cell's slim records, from ``cache`` when a complete file is there."""
+                 log: Callable[[str], None] = print,
+                 borrowed: Optional[list[dict[str, Any]]] = None) -> list[dict[str, Any]]:
+    """
+    Return the cell's slim records, from ``cache`` when a complete file is there.
+
+    ``borrowed``: the full records of the same configuration from the reproduction
+    (``reproduction_records``), slimmed and cached instead of computing the runs again.
+    """
     path = cache / f'{cell.key}.json'
     if path.exists():
         try:
@@ -139,8 +179,12 @@ def cell_records(scen: Scenario, cell: Cell, cache: FsPath, jobs: int = 1,
                 return recs
         except (OSError, ValueError):
             pass
-    cfg = SimulationConfig(method=cell.method, runs=cell.runs, iterations=cell.iterations,
-                           seed=cell.seed, temperature=cell.temperature)
+    if borrowed is not None and cell.indifference == 0.0 and len(borrowed) == cell.runs:
+        recs = [_slim(r) for r in borrowed]
+        _write_cell(path, recs)
+        log(f"[study] {cell.key}: {cell.runs} runs taken from the reproduction's cache")
+        return recs
+    cfg = cell_config(cell)
     scen.prepare(jobs=1)
     if jobs > 1:
         import multiprocessing as mp
@@ -149,10 +193,7 @@ def cell_records(scen: Scenario, cell: Cell, cache: FsPath, jobs: int = 1,
                             chunksize=4)
     else:
         recs = [_slim(run_once(scen, cfg, r, cell.indifference)) for r in range(cell.runs)]
-    cache.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix('.tmp')
-    tmp.write_text(json.dumps(recs))
-    tmp.replace(path)
+    _write_cell(path, recs)
     log(f'[study] {cell.key}: {cell.runs} runs computed')
     return recs
 
@@ -203,6 +244,8 @@ def plan(envs: Sequence[str], methods: Optional[Sequence[str]] = None,
 
     Mobile-S's whole study, then Driver's default learner, its Regret, robustness and equal
     answers, then the other variants, Driver's MH cells (the costliest) and Extended Driver.
+    Equal answers on Driver are studied with the default learner only (Entropy's and
+    Regret's cells there would cost ~25 CPU-min more).
     """
     names = list(methods) if methods else list(BASELINES + LOOKAHEAD_METHODS)
     cells: list[Cell] = []
@@ -213,7 +256,8 @@ def plan(envs: Sequence[str], methods: Optional[Sequence[str]] = None,
             continue
         cells += [Cell(env, m, runs=runs) for m in names]
         cells += [Cell(env, m, temperature=t, indifference=d, runs=runs)
-                  for t, d in _conditions(env) for m in ROBUST]
+                  for t, d in _conditions(env) for m in ROBUST
+                  if d == 0.0 or env == 'mobile-s' or m == DEFAULT_METHOD]
     return sorted(cells, key=_priority)
 
 
@@ -234,14 +278,17 @@ def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
     results: dict[str, Any] = {'default_method': DEFAULT_METHOD, 'runs': runs,
                                'indifference': INDIFFERENCE, 'cells': []}
     scenarios: dict[str, Scenario] = {}
+    shared = {} if reproduction is None else reproduction_records(reproduction.parent / 'cache',
+                                                                  envs)
     for pos, cell in enumerate(plan(envs, methods, runs)):
         mine = pos % shard[1] == shard[0] and not only_cached
-        if not mine and not (cache / f'{cell.key}.json').exists():
+        borrowed = shared.get((cell.env, cell_config(cell)))
+        if not mine and borrowed is None and not (cache / f'{cell.key}.json').exists():
             log(f'[study] {cell.key}: not cached, skipped')
             continue
         scen = scenarios.get(cell.env) or scenarios.setdefault(
             cell.env, memoise_banks(load_scenario(cell.env), cache))
-        recs = cell_records(scen, cell, cache, jobs, log)
+        recs = cell_records(scen, cell, cache, jobs, log, borrowed)
         if mine:
             save_planner_memo(scen, cache)
         results['cells'].append({**cell.__dict__, **summarise_cell(recs)})

@@ -136,7 +136,8 @@ def plan(out: FsPath, quick: bool = False, envs: Optional[list[str]] = None,
 def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
               envs: Optional[list[str]] = None, bar: Optional[Bar] = None,
               ablations: bool = False, wall: Optional[dict[str, float]] = None,
-              scheduler: Optional[str] = None) -> dict[str, Any]:
+              scheduler: Optional[str] = None, study: Optional[FsPath] = None
+              ) -> dict[str, Any]:
     """
     Run every experiment we can on this machine and write figures, JSON and the report.
 
@@ -144,6 +145,8 @@ def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
     Dask at ``scheduler`` (``'local'`` for a ``LocalCluster`` of ``jobs`` workers), else on
     ``jobs`` local processes. ``wall``, if given, receives each experiment's wall seconds
     from the start of the work stream to its last task (0 if read back from the cache).
+    ``study``: the learner study's ``results.json``, whose tables the report adds when
+    ``ablations`` is set.
 
     Examples
     --------
@@ -178,5 +181,5 @@ def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
     for env, scen in scenarios.items():
         results['environments'][env] = run_environment(env, scen, work, out, jobs, ablations)
     (out / 'results.json').write_text(json.dumps(results, indent=1, sort_keys=True))
-    write_report(results, rc, out)
+    write_report(results, rc, out, study if ablations else None)
     return results
