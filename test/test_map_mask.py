@@ -43,8 +43,7 @@ def plain_dijkstra(rate: np.ndarray, res: float, start: tuple, goal: tuple) -> l
     return path[::-1]
 
 
-@pytest.fixture
-def facility(tmp_path):
+def make_facility(tmp_path, planning_resolution: float = 0.1) -> MapLattice:
     g = load_map_yaml(write_map(tmp_path, 'wh', warehouse_pixels(81, 51), origin=(1.0, 2.0, 0.4)))
     sq = [[0.1, 0.1], [2.0, 0.1], [2.0, 1.2], [0.1, 1.2]]
     zones = [{'name': 'slow', 'points': sq},
@@ -53,7 +52,13 @@ def facility(tmp_path):
     local = [{'name': z['name'], 'points': np.column_stack(g.local_to_world(
         *np.array(z['points']).T)).tolist()} for z in zones]
     zone_of, names = zones_from_polygons(g, local, 'test')
-    return MapLattice(g, zone_of, names, 0.1, 0.1, 8, speed=0.5, rotation_time=0.5)
+    return MapLattice(g, zone_of, names, planning_resolution, 0.1, 8, speed=0.5,
+                      rotation_time=0.5)
+
+
+@pytest.fixture
+def facility(tmp_path):
+    return make_facility(tmp_path)
 
 
 def test_mask_keeps_rate_ratios_and_marks_unsafe_cells_unknown(facility):
@@ -72,18 +77,24 @@ def test_mask_keeps_rate_ratios_and_marks_unsafe_cells_unknown(facility):
         preference_mask(facility, np.ones(3))
 
 
+@pytest.mark.parametrize('planning_resolution', [0.05, 0.1])
 @pytest.mark.parametrize('w, two_sided', [([1.0, -1.2, 0.5, 1.0], True),
                                           ([-1.5, 2.0, -0.5, 1.0], True),
                                           ([0.0, 0.0, -1.7, 1.0], False)])
-def test_plain_planner_on_the_mask_is_within_5_percent_of_preferred_plan(facility, w,
-                                                                         two_sided):
+def test_plain_planner_on_the_mask_is_within_5_percent_of_preferred_plan(tmp_path, w,
+                                                                         two_sided,
+                                                                         planning_resolution):
     """
     Check the mask read back and planned on in 8-connected cells against ``preferred_plan``.
 
-    The plain planner works at map resolution, finer than the lattice, so it may find a
-    *cheaper* path: in the third case (a strongly preferred thin zone) it is 8 % cheaper. The
-    mask must never lead to a path more than 5 % dearer; two-sided 5 % holds in the others.
+    The plain planner works at map resolution (0.05 m). With the lattice planning at the same
+    resolution the two agree to 5 % both ways in every case (measured: within 1.5 %). With the
+    lattice at 0.1 m the plain planner may find a *cheaper* path, never a dearer one: in the
+    third case (a strongly preferred 0.5 m-wide zone) it is 8 % cheaper, a gap of the lattice's
+    resolution (it is 0.15 % at 0.05 m), not of the mask.
     """
+    facility = make_facility(tmp_path, planning_resolution)
+    two_sided = two_sided or np.isclose(planning_resolution, facility.grid.resolution)
     w = np.array(w)
     g = facility.grid
     sx, sy = g.local_to_world(0.35, 0.35)
