@@ -6,7 +6,7 @@ import math
 import numpy as np
 from pref_learning_ros.core.bank import Bank
 from pref_learning_ros.core.learning import Answer, answer_for, Learner, log_posterior, Query
-from pref_learning_ros.core.lookahead import (bayes_path, davidson_probs,
+from pref_learning_ros.core.lookahead import (bayes_path, candidate_pairs, davidson_probs,
                                               expected_posterior_regret, LookaheadLearner,
                                               LookaheadSettings, max_regret_pair,
                                               regret_matrix, VARIANTS)
@@ -260,3 +260,11 @@ def test_user_indifference():
 
 def test_methods_registered():
     assert DEFAULT_METHOD in LOOKAHEAD_METHODS and set(LOOKAHEAD_METHODS) <= set(ALL_METHODS)
+
+
+def test_candidate_pairs_never_offer_a_path_without_a_weight():
+    """More candidates asked for than askable paths: the unaskable ones stay out."""
+    mass = np.array([0.3, -1.0, 0.5, 0.2, -1.0])
+    pairs = candidate_pairs(mass, 10)
+    assert pairs.tolist() == [[0, 2], [0, 3], [2, 3]]
+    assert candidate_pairs(mass, 2).tolist() == [[0, 2]]         # the two most plausible

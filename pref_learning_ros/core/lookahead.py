@@ -148,9 +148,14 @@ def _expected_posterior_regret(utilities, regrets, pi, temps, pairs, allowed, li
 
 
 def candidate_pairs(mass: np.ndarray, top: int) -> np.ndarray:
-    """Return every pair ``a < b`` of the ``top`` paths with the most posterior mass, (K, 2)."""
+    """
+    Return every pair ``a < b`` of the ``top`` paths with the most posterior mass, (K, 2).
+
+    A negative mass marks a path that may not be asked (no weight of Ω has it as optimum):
+    it is never a candidate, even when ``top`` exceeds the paths that may be.
+    """
     order = np.argsort(-mass, kind='stable')[:max(2, top)]
-    keep = np.sort(order)
+    keep = np.sort(order[mass[order] >= 0.0])
     a, b = np.triu_indices(len(keep), k=1)
     return np.stack([keep[a], keep[b]], axis=1)
 
