@@ -239,7 +239,7 @@ def test_temperature_is_learned():
 @pytest.mark.parametrize('bad', [{'likelihood': 'probit'}, {'regret': 'square'},
                                  {'acquisition': 'greedy'}, {'temperatures': ()},
                                  {'temperatures': (0.0,)}, {'nu': -1.0}, {'p': 0.4},
-                                 {'top_paths': 1}])
+                                 {'top_paths': 1}, {'top_paths': -3}])
 def test_bad_settings_are_refused(bad):
     with pytest.raises(ValueError):
         LookaheadSettings(**bad)
@@ -268,3 +268,4 @@ def test_candidate_pairs_never_offer_a_path_without_a_weight():
     pairs = candidate_pairs(mass, 10)
     assert pairs.tolist() == [[0, 2], [0, 3], [2, 3]]
     assert candidate_pairs(mass, 2).tolist() == [[0, 2]]         # the two most plausible
+    assert candidate_pairs(mass, 0).tolist() == pairs.tolist()   # 0: every askable path

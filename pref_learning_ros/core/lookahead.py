@@ -152,9 +152,10 @@ def candidate_pairs(mass: np.ndarray, top: int) -> np.ndarray:
     Return every pair ``a < b`` of the ``top`` paths with the most posterior mass, (K, 2).
 
     A negative mass marks a path that may not be asked (no weight of Ω has it as optimum):
-    it is never a candidate, even when ``top`` exceeds the paths that may be.
+    it is never a candidate, even when ``top`` exceeds the paths that may be. ``top = 0``:
+    every path that may be asked.
     """
-    order = np.argsort(-mass, kind='stable')[:max(2, top)]
+    order = np.argsort(-mass, kind='stable')[:max(2, top) if top else None]
     keep = np.sort(order[mass[order] >= 0.0])
     a, b = np.triu_indices(len(keep), k=1)
     return np.stack([keep[a], keep[b]], axis=1)
@@ -171,7 +172,7 @@ class LookaheadSettings:
     nu: float = 1.0                          # Davidson tie parameter (0: no "same" answers)
     p: float = 0.85                          # p-model
     rel: float = 0.05                        # p-model "same" tolerance
-    top_paths: int = 30                      # pairs are drawn from the K most plausible paths
+    top_paths: int = 30                      # pairs of the K most plausible paths (0: all)
     estimate_regret: Optional[str] = None    # the estimate's loss (None: the same as regret)
 
     def __post_init__(self) -> None:
@@ -187,8 +188,9 @@ class LookaheadSettings:
         if self.estimate_regret not in (None,) + REGRETS:
             raise ValueError(f'estimate_regret must be None or one of {REGRETS}, '
                              f'got {self.estimate_regret!r}')
-        if self.nu < 0 or not 0.5 < self.p < 1.0 or self.rel < 0 or self.top_paths < 2:
-            raise ValueError('need nu >= 0, 0.5 < p < 1, rel >= 0 and top_paths >= 2')
+        if (self.nu < 0 or not 0.5 < self.p < 1.0 or self.rel < 0 or self.top_paths < 0
+                or self.top_paths == 1):
+            raise ValueError('need nu >= 0, 0.5 < p < 1, rel >= 0 and top_paths 0 (all) or >= 2')
 
 
 def max_regret_pair(regrets: np.ndarray, pi_w: np.ndarray, path_of: np.ndarray
@@ -369,5 +371,7 @@ VARIANTS: dict[str, LookaheadSettings] = {
     'lookahead-est-ratio': LookaheadSettings(estimate_regret='ratio'),
     'lookahead-told-est-ratio': LookaheadSettings(temperatures=(1.0,), nu=0.0,
                                                   estimate_regret='ratio'),
+    # the issue's prototype: told T = 1, every pair of askable paths (~10x the work on Driver)
+    'lookahead-told-all': LookaheadSettings(temperatures=(1.0,), nu=0.0, top_paths=0),
 }
 assert tuple(VARIANTS) == LOOKAHEAD_METHODS, 'methods.LOOKAHEAD_METHODS and VARIANTS differ'

@@ -201,7 +201,8 @@ def cell_records(scen: Scenario, cell: Cell, cache: FsPath, jobs: int = 1,
 # the lookahead variants in order of interest (the rest of LOOKAHEAD_METHODS come last)
 FIRST_VARIANTS = (DEFAULT_METHOD, 'lookahead-told', 'lookahead-pmodel', 'bayes-regret',
                   'lookahead-ratio')
-ROBUST = (DEFAULT_METHOD, 'regret', 'entropy')
+TOLD_ALL = 'lookahead-told-all'          # the issue's prototype, told the users' T = 1
+ROBUST = (DEFAULT_METHOD, 'regret', 'entropy', TOLD_ALL)
 
 
 def _conditions(env: str) -> list[tuple[float, float]]:
@@ -216,6 +217,7 @@ ORDER = [
     ('mobile-s', DEFAULT_METHOD, 'main'), ('driver', DEFAULT_METHOD, 'main'),
     ('mobile-s', DEFAULT_METHOD, 'other'), ('mobile-s', 'regret', 'other'),
     ('driver', DEFAULT_METHOD, 'other'),
+    ('mobile-s', TOLD_ALL, ('main', 'other')), ('driver', TOLD_ALL, ('main', 'other')),
     ('mobile-s', FIRST_VARIANTS, 'main'), ('driver', FIRST_VARIANTS, 'main'),
     ('mobile-s', 'entropy', 'other'), ('extended-driver', DEFAULT_METHOD, 'main'),
     ('mobile-s', 'sample-regret', 'main'), ('mobile-s', LOOKAHEAD_METHODS, 'main'),
@@ -232,7 +234,7 @@ def _priority(c: Cell) -> tuple:
     kind = 'main' if c.temperature == 1.0 and c.indifference == 0.0 else 'other'
     for k, (env, methods, which) in enumerate(ORDER):
         names = (methods,) if isinstance(methods, str) else methods
-        if c.env == env and c.method in names and kind == which:
+        if c.env == env and c.method in names and kind in which:
             return (k, c.temperature, c.indifference)
     return (len(ORDER), c.env, c.method)
 
