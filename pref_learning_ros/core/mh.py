@@ -131,6 +131,12 @@ def _tree(k: int) -> np.ndarray:
     return rows
 
 
+@functools.lru_cache(maxsize=None)
+def _tree_and_state(k: int) -> np.ndarray:
+    """``_tree(k)`` with a row of ones below: ``[P | x] @ this`` is ``x + P @ _tree(k)``."""
+    return np.vstack((_tree(k), np.ones((1, (1 << k) - 1))))
+
+
 class _Walk:
     """
     The chain between blocks: its state, the log target there and the accepted step indices.
@@ -158,7 +164,8 @@ class _Walk:
         self.w = np.hstack((psi.T, -psi.T, psi.sum(axis=0)[:, None], same.T,
                             (g / np.abs(g).sum(axis=1, keepdims=True)).T, np.eye(dim)))
         self.proj = np.ascontiguousarray((steps @ self.w).T)
-        self.coef = np.concatenate((np.full(n, 0.5), np.full(n, -1.0)))
+        self.coef = np.concatenate((np.full(n, 0.5), np.full(n, -1.0), [0.5]))
+        self.aug = {j: np.empty((self.w.shape[1], j + 1)) for j in range(1, _TREE_DEPTH + 1)}
         self.ones_d = np.ones(dim)
         self.tie = np.ones(ns)
         self.base = np.zeros(self.w.shape[1])      # projections of the state (approximate)
@@ -172,14 +179,17 @@ class _Walk:
 
     def approx(self, t0: int, k: int) -> tuple:
         """Return the projections, ``|y|²``, log target and least cone margin of each row."""
-        zz = self.base[:, None] + self.proj[:, t0:t0 + k] @ _tree(k)   # one column per row
+        a = self.aug[k]                     # [steps t0 … t0 + k − 1 | state]: one product
+        a[:, :k] = self.proj[:, t0:t0 + k]
+        a[:, k] = self.base
+        zz = a @ _tree_and_state(k)                                   # one column per row
         n, n2, n3, n4, n5 = self.cols
-        buf = np.empty((n2, zz.shape[1]))
+        buf = np.empty((n2 + 1, zz.shape[1]))
         np.minimum(zz[:n], zz[n:n2], out=buf[:n])          # −|ψ·y|
-        np.exp(buf[:n], out=buf[n:])
-        np.log1p(buf[n:], out=buf[n:])
-        f = self.coef @ buf                 # Σ log σ(z) − Σz/2: Σ −|z|/2 − log1p(exp(−|z|))
-        f += 0.5 * zz[n2]
+        np.exp(buf[:n], out=buf[n:n2])
+        np.log1p(buf[n:n2], out=buf[n:n2])
+        buf[n2] = zz[n2]
+        f = self.coef @ buf       # Σ log σ(z): Σ −|z|/2 − log1p(exp(−|z|)) + Σz/2
         if n4 > n3:
             f += self.tie @ log_tie(zz[n3:n4])
         c = memoryview(zz[n4:n5].min(axis=0)) if n5 > n4 else None
