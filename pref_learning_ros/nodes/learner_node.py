@@ -5,8 +5,9 @@ Learner node: builds Ω through the planner, then asks its learner's queries (``
 its paths come from any planner node over ``planner/request`` / ``planner/reply``, and every
 answer on ``query/answer`` goes through ``Session.submit``. The state follows from Ω and the
 answers: parameter ``history`` replays them (all or none), and with a ``session`` name every
-accepted answer (and ``undo``) is journaled before it is acknowledged, so a learner restarted
-with the same session resumes exactly where it was (docs/reliability.md).
+accepted answer (and ``undo``, and on a map every robot-given pair and the commands on it) is
+journaled before it is acknowledged, so a learner restarted with the same session resumes
+exactly where it was (docs/reliability.md).
 """
 
 from __future__ import annotations
@@ -20,8 +21,7 @@ from msg_adapters import (decode_reply, empty_path, encode_request, matrix_to_ms
                           stamp_to_sec, status_line)
 from nav_msgs.msg import Path as PathMsg
 from pref_learning_ros.core.bank import Bank
-from pref_learning_ros.core.journal import (default_folder, digest, entry_of, identity, Journal,
-                                            journal_path, JournalError, replay_into)
+from pref_learning_ros.core.journal import entry_of, JournalError
 from pref_learning_ros.core.learning import Answer, Query
 from pref_learning_ros.core.model import Path
 from pref_learning_ros.core.session import AnswerRejected, Session
@@ -33,6 +33,7 @@ import yaml
 
 from .common import (declare_scenario_streams, describe, guarded, GuardedNode, LATCHED,
                      run_node, trusted, VOLATILE)
+from .learner_journal import must_resume, open_journal, resume
 from .learner_params import ANSWERS, declare_learner_parameters, REPLIES
 from .learner_support import LETTERS, replay_history, RequestPlan, status_doc, waiting_reason
 from .nav_outputs import NavOutputs
@@ -82,7 +83,7 @@ class LearnerNode(GuardedNode):
         self.build_s: Optional[float] = None          # first request sent -> Ω built
         self._t_query: Optional[float] = None
         self._last = 'building Ω'
-        self.journal = self._open_journal()
+        self.journal = open_journal(self)
 
         self.request_pub = self.create_publisher(Float64MultiArray, 'planner/request', VOLATILE)
         self.path_a_pub = self.create_publisher(PathMsg, 'query/path_a', LATCHED)
@@ -104,7 +105,8 @@ class LearnerNode(GuardedNode):
                     read_only=True, lo=0, hi=len(scen.start_goal_pairs) - 1,
                     integer=True)).value
             self.nav = NavOutputs(self, scen, self.frame_id, pair, self._publish_pair,
-                                  self._reject, self._note, self.method)
+                                  self._reject, self._note, self.method, self.journal,
+                                  self._fail)
         self._status()
         self.get_logger().info(f'{scen.name}: building Ω of {self.bank_size} weights '
                                f'(seed {self.seed}, run {self.run}) through the planner')
@@ -124,31 +126,7 @@ class LearnerNode(GuardedNode):
         except UnsupportedEventTypeError:       # an rmw without the event: no count
             return self.create_subscription(String, 'query/answer', self.on_answer, ANSWERS)
 
-    # -- the journal --------------------------------------------------------------------------
-    def _open_journal(self) -> Optional[Journal]:
-        """Open (or start) the session's journal; a bad one refuses to start, clearly."""
-        name = self.cfg['session']
-        if not name:
-            return None
-        folder = self.cfg['journal_folder'] or default_folder()
-        ident = identity(scenario=self.scenario.name, features=list(self.names),
-                         seed=self.seed, run=self.run, bank_size=self.bank_size, p=self.p,
-                         method=self.method, form=self.form, weights=digest(self.weights))
-        j = Journal.open(journal_path(folder, name), ident)
-        if j.answers and self.history_in:
-            raise JournalError(f'session {name!r} already holds {len(j.answers)} answers: '
-                               'give either history or a session to resume, not both')
-        self.get_logger().info(f'session {name!r}: journal {j.path} '
-                               f'({len(j.answers)} answers to resume)')
-        return j
-
-    def _resume(self) -> str:
-        """Replay the journal's answers on the fresh Ω: every one must fit, in order."""
-        n = replay_into(self.session, self.journal.answers, self.bank)
-        torn = '; a torn last line (never acknowledged) was dropped' if self.journal.torn else ''
-        return f'resumed session {self.cfg["session"]!r}: {n} journaled answers replayed, ' \
-            f'0 lost{torn}'
-
+    # -- the journal (nodes/learner_journal.py) ------------------------------------------------
     def _journal(self, kind: str, a: Answer, source: str) -> None:
         if self.journal is not None:
             self.journal.append(entry_of(kind, a, self.bank, time.time(), source))
@@ -171,6 +149,12 @@ class LearnerNode(GuardedNode):
 
     def _note(self, text: str) -> None:
         self._last = text
+        self._status()
+
+    def _fail(self, reason: str) -> None:
+        """Stop asking for good: no session, ``state: failed`` with the reason on status."""
+        self.session, self.failed = None, reason
+        self.get_logger().error(reason)
         self._status()
 
     def _reject(self, what: str, reason: str) -> None:
@@ -260,9 +244,7 @@ class LearnerNode(GuardedNode):
         try:
             self.bank = Bank.build(self.weights, paths, self.scenario.sense)
         except ValueError as exc:
-            self.failed = f'Ω cannot be built from the planner replies: {exc}'
-            self.get_logger().error(self.failed)
-            self._status()
+            self._fail(f'Ω cannot be built from the planner replies: {exc}')
             return
         cfg = SimulationConfig(method=self.method, form=self.form)      # every CLI method
         learner = make_learner(self.scenario, cfg, self.run % len(self.scenario.start_goal_pairs),
@@ -271,22 +253,17 @@ class LearnerNode(GuardedNode):
         self.waiting = None
         self._last = f'Ω built: {self.bank.size} weights, {self.bank.n_paths} distinct paths'
         self.get_logger().info(self._last)
-        if self.journal is not None and self.journal.answers:
+        if must_resume(self.journal):
             try:
-                self._last += '; ' + self._resume()
-            except JournalError as exc:
-                self.session = None              # never ask on top of a journal that misfits
-                self.failed = f'journal {self.journal.path}: {exc}'
-                self.get_logger().error(self.failed)
-                self._status()
+                self._last += '; ' + resume(self)
+            except JournalError as exc:          # never ask on top of a journal that misfits
+                self._fail(f'journal {self.journal.path}: {exc}')
                 return
             self.get_logger().info(self._last)
         try:                                        # all or nothing: no partial replay
             replayed = replay_history(self.session, self.history_in, self.cfg['history'])
         except ValueError as exc:
-            self.session, self.failed = None, str(exc)
-            self.get_logger().error(self.failed)
-            self._status()
+            self._fail(str(exc))
             return
         for a in replayed:
             self._journal('answer', a, 'history parameter')
@@ -346,7 +323,7 @@ class LearnerNode(GuardedNode):
             return
         if self.nav is not None and self.nav.owns_answers:   # goal_pose: answers and undo
             try:
-                self._note(self.nav.on_answer(qid, choice))
+                self._note(self.nav.on_answer(qid, choice, source))
             except ValueError as exc:
                 self._reject(f'answer {msg.data!r}', str(exc))
             return

@@ -126,9 +126,23 @@ def status_doc(node: Any) -> dict[str, Any]:
                 'stamp': round(time.time(), 3), 'instance': node.instance})
     if node.journal is not None:
         doc['session'] = node.cfg['session']
+    _pair_status(doc, getattr(node, 'nav', None))
     if node.latencies_ms:
         doc['answer_to_query_ms'] = round(node.latencies_ms[-1], 3)
         if s is not None and s.done:
             doc['answer_to_query_ms_median'] = round(float(np.median(node.latencies_ms)), 3)
     doc['last'] = node._last
     return doc
+
+
+def _pair_status(doc: dict[str, Any], nav: Any) -> None:
+    """Add the robot-given pairs' state: active pair, its open query, answers on every pair."""
+    if nav is None:
+        return
+    if nav.pending is not None and doc['state'] != 'failed':
+        doc['state'], doc['reason'] = 'waiting', nav.pending
+    c = nav.contexts
+    if c is not None:
+        doc['pair'] = c.active
+        doc['pair_query_id'] = c.current.id if c.current else None
+        doc['pair_answers'] = ''.join(LETTERS[a.choice] for a in c.answers)

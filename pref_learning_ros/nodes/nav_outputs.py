@@ -14,10 +14,15 @@ method; an MH sample method refuses to start on a map scenario). Latched outputs
 with weights, query A/B, start, goal).
 They are published ``OUTPUT_DELAY`` seconds after the latest estimate, so quick answers are not
 held up by messages that the next answer would replace at once.
+
+With a session journal, every pair opened and every answer and undo on it is journaled before it
+is acknowledged (``environments/map/pair_journal.py``); ``restore`` rebuilds the pairs of a
+resumed session, waiting for the live map first when they were planned on one.
 """
 
 from __future__ import annotations
 
+import time
 from typing import Any, Callable, Optional
 
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
@@ -29,9 +34,12 @@ from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.core.bank import Bank
 from pref_learning_ros.core.carry import check_carries
+from pref_learning_ros.core.journal import Entry, Journal, JournaledPair, JournalError, PairEntry
 from pref_learning_ros.core.model import Path
 from pref_learning_ros.environments.map.contexts import PairContexts
 from pref_learning_ros.environments.map.mask import preference_mask
+from pref_learning_ros.environments.map.pair_journal import (answered, map_key, opened,
+                                                             plan_bank, restore, undone)
 from pref_learning_ros.environments.map.scenario import MapScenario
 from pref_learning_ros.environments.map.zones import zones_from_mask
 from rclpy.node import Node
@@ -49,6 +57,7 @@ class MapInput:
                  rebuilt: Callable[[MapScenario, str], None],
                  rejected: Callable[[str, str], None]):
         self.scenario, self._rebuilt, self._rejected = scenario, rebuilt, rejected
+        self.live = False                  # a live map has replaced the scenario file's
         self._mask: Optional[OccupancyGrid] = None
         self._map: Optional[OccupancyGrid] = None
         self.map_sub = node.create_subscription(OccupancyGrid, 'map', self.on_map, LATCHED)
@@ -76,7 +85,7 @@ class MapInput:
         except ValueError as exc:
             self._rejected('map', f'{exc}; keeping the previous map')
             return
-        self.scenario = scen
+        self.scenario, self.live = scen, True
         self._rebuilt(scen, f'map {grid.width}x{grid.height} at {grid.resolution:g} m, '
                             f'lattice {scen.map_lattice.n_states} states')
 
@@ -100,7 +109,8 @@ class NavOutputs:
     def __init__(self, node: Node, scenario: MapScenario, frame_id: str, pair: int,
                  publish_query: Callable[[Path, Path, int], None],
                  rejected: Callable[[str, str], None], accepted: Callable[[str], None],
-                 method: Optional[str] = None):
+                 method: Optional[str] = None, journal: Optional[Journal] = None,
+                 failed: Optional[Callable[[str], None]] = None):
         if method is not None:
             check_carries(method)                 # an MH learner cannot follow the robot's pairs
         self.node, self.frame_id = node, frame_id
@@ -125,6 +135,10 @@ class NavOutputs:
         self._timer = node.create_timer(OUTPUT_DELAY, self._flush)
         self._timer.cancel()
         self._session: Optional[tuple] = None      # (weights, bank, learner, history, next id)
+        self.journal, self._failed = journal, failed
+        self._restoring: list[JournaledPair] = []   # journaled pairs waiting for the live map
+        self.pending: Optional[str] = None         # why they wait: answers and poses are refused
+        self._unshown = False                      # restored pairs: show the query on on_session
 
     @property
     def scenario(self) -> MapScenario:
@@ -133,12 +147,68 @@ class NavOutputs:
     @property
     def owns_answers(self) -> bool:
         """Return whether answers go to a robot-given pair rather than the plain session."""
-        return self.contexts is not None
+        return self.contexts is not None or self.pending is not None
 
     def _on_new_map(self, scen: MapScenario, summary: str) -> None:
         self._accepted(summary)
-        if self._estimate is not None:
+        if self.pending is not None:
+            self._restore_waiting()
+        elif self._estimate is not None:
             self.publish(self._estimate, self._query_paths)
+
+    # -- the journal --------------------------------------------------------------------------
+    def _write(self, entry: Entry | PairEntry, undone_what: str) -> None:
+        """Journal ``entry`` durably before it is applied; ``ValueError`` if it cannot be."""
+        if self.journal is None:
+            return
+        try:
+            self.journal.append(entry)
+        except OSError as exc:
+            raise ValueError(f'the journal cannot be written ({exc}); {undone_what}') from None
+
+    def restore(self, pairs: list[JournaledPair], weights: np.ndarray, bank: Bank, learner: Any,
+                next_id: int) -> str:
+        """
+        Rebuild the journal's robot-given pairs on the resumed plain session; say what happened.
+
+        Raises ``JournalError`` (and keeps nothing) for a pair or line that does not fit. Pairs
+        planned on another map than the scenario file's wait, before any live map has come, for
+        one (answers and poses are refused meanwhile, ``pending`` says why).
+        """
+        self._session = (np.asarray(weights), bank, learner, list(learner.history), next_id)
+        self._restoring = list(pairs)
+        now = map_key(self.scenario)
+        if not self.map_input.live and any(p.entry.map_key != now for p in pairs):
+            self.pending = (f"the journal's {len(pairs)} robot-given pair(s) were planned on a "
+                            f'live map: waiting for it on {self.map_input.map_sub.topic_name} '
+                            'to restore them')
+            return self.pending
+        return self._restore()
+
+    def _restore(self) -> str:
+        weights, first, learner, history, next_id = self._session
+        c = PairContexts(weights, learner=learner)
+        c.seed(first, history, next_id)
+        steps = restore(c, self.scenario, self._restoring)       # JournalError: keep nothing
+        n, last = len(self._restoring), self._restoring[-1].entry
+        self.contexts, self._restoring, self.pending = c, [], None
+        self.start, self.goal = tuple(last.start), tuple(last.goal)
+        self._unshown = True
+        return f'{n} robot-given pair(s) restored ({steps} answers and undos replayed, ' \
+            f'{len(c.answers)} answers kept, asking on pair {c.active})'
+
+    def _restore_waiting(self) -> None:
+        """Restore the waiting pairs on the live map that came, or fail naming the misfit."""
+        try:
+            text = self._restore()
+        except JournalError as exc:
+            self.pending, self._restoring = None, []
+            if self._failed is not None:
+                self._failed(f'journal {self.journal.path}: {exc}')
+            return
+        self._unshown = False
+        self._accepted(f"resumed the journal's {text}")
+        self._ask(self.contexts.current)
 
     # -- start and goal -----------------------------------------------------------------------
     def _pose(self, msg: Any, pose: Any, what: str) -> tuple[float, float, float]:
@@ -161,7 +231,7 @@ class NavOutputs:
         except ValueError as exc:
             self._rejected('start pose', str(exc))
             return
-        if self.contexts is not None:
+        if self.contexts is not None or self.pending is not None:
             self._open(start, self.goal, 'start pose')
             return
         self.start = start
@@ -181,9 +251,12 @@ class NavOutputs:
         try:
             if self._session is None:
                 raise ValueError('Ω is still being built; send the pose again when it is')
-            weights = self._session[0]
-            planner = self.scenario.planner_for(start, goal)
-            bank = Bank.build(weights, planner.optimal_paths(weights), planner.sense)
+            if self.pending is not None:
+                raise ValueError(self.pending)
+            bank = plan_bank(self.scenario, self._session[0], start, goal)
+            pair = 1 if self.contexts is None else self.contexts.active + 1
+            self._write(opened(pair, start, goal, bank, self.scenario, time.time(), what),
+                        'the pair is not opened')
         except ValueError as exc:
             self._rejected(what, str(exc))
             return
@@ -202,17 +275,29 @@ class NavOutputs:
                    estimate: np.ndarray, query: Optional[tuple[Path, Path]]) -> None:
         """Follow the plain session (file pair) until a goal arrives; publish its results."""
         if self.contexts is not None:
+            if self._unshown:                        # just restored from the journal
+                self._unshown = False
+                self._ask(self.contexts.current)
             return
         self._session = (np.asarray(weights), bank, learner, list(learner.history), next_id)
         self.publish(estimate, query)
 
-    def on_answer(self, query_id: Optional[int], choice: Optional[int]) -> str:
-        """Apply an answer (None: undo) on the active robot-given pair (``ValueError``: none)."""
-        c = self.contexts
+    def on_answer(self, query_id: Optional[int], choice: Optional[int], source: str = '') -> str:
+        """
+        Journal, then apply an answer (None: undo) on the active robot-given pair.
+
+        ``ValueError`` with the reason, nothing changed: no such query, nothing to undo, the
+        journal cannot be written, or the journal's pairs are still waiting to be restored.
+        """
+        if self.pending is not None:
+            raise ValueError(self.pending)
+        c, now = self.contexts, time.time()
         if choice is None:
-            last = c.answers[-1].query_id if c.answers else None
+            self._write(undone(c, query_id, now, source), 'undo not done')
+            last = c.answers[-1].query_id
             self._ask(c.undo(query_id))
             return f'undid the answer to query {last} on pair {c.active}; asking it again'
+        self._write(answered(c, query_id, choice, now, source), 'answer not taken')
         self._ask(c.submit(query_id, choice))
         return f"accepted {query_id or ''}:{'AB='[choice]} on pair {c.active}"
 

@@ -105,8 +105,8 @@ class PairContexts:
         self.current = Query(id=self._next_id, i=s.i, j=s.j, value=s.value, fallback=s.fallback)
         return self.current
 
-    def submit(self, query_id: Optional[int], choice: int) -> Optional[Query]:
-        """Apply an answer to the open query and return the next one (``ValueError``: nothing)."""
+    def check(self, query_id: Optional[int], choice: int) -> Query:
+        """Return the open query an answer applies to (``ValueError``: it does not apply)."""
         q = self.current
         if q is None:
             raise ValueError('no query is open on this start-goal pair')
@@ -114,6 +114,11 @@ class PairContexts:
             raise ValueError(f'query {query_id} is not the current query ({q.id})')
         if choice not in (0, 1, 2):
             raise ValueError(f'choice must be 0 (A), 1 (B) or 2 (about the same), got {choice!r}')
+        return q
+
+    def submit(self, query_id: Optional[int], choice: int) -> Optional[Query]:
+        """Apply an answer to the open query and return the next one (``ValueError``: nothing)."""
+        q = self.check(query_id, choice)
         pending = self.learner.select()
         row = RowAnswer(*self.learner.query_features(pending), choice)
         self.learner.answer(pending.id, choice)
@@ -121,14 +126,19 @@ class PairContexts:
         self._next_id = q.id + 1
         return self._select()
 
-    def undo(self, query_id: Optional[int] = None) -> Optional[Query]:
-        """Drop the last answer given on the active pair and ask its query again."""
+    def check_undo(self, query_id: Optional[int] = None) -> PairAnswer:
+        """Return the answer an undo takes back (``ValueError``: none on the active pair)."""
         if not self.answers or self.answers[-1].context != self.active:
             raise ValueError('nothing to undo on this start-goal pair')
         last = self.answers[-1]
         if query_id is not None and query_id != last.query_id:
             raise ValueError(f'undo names query {query_id}, the last answered is '
                              f'{last.query_id}')
+        return last
+
+    def undo(self, query_id: Optional[int] = None) -> Optional[Query]:
+        """Drop the last answer given on the active pair and ask its query again."""
+        last = self.check_undo(query_id)
         self.answers.pop()
         self.learner = self.learner.replayed(self.learner.history[:-1])
         self._next_id = last.query_id
