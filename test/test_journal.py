@@ -5,7 +5,8 @@ import os
 
 import numpy as np
 from pref_learning_ros.core.journal import (check_keys, default_folder, effective, Entry, Journal,
-                                            journal_path, JournalError, path_key)
+                                            journal_path, JournalError, PairEntry, path_key,
+                                            VERSION)
 from pref_learning_ros.core.learning import Learner
 from pref_learning_ros.core.session import AnswerRejected, Session
 from pref_learning_ros.environments import load_scenario
@@ -147,3 +148,120 @@ def test_session_undo_is_a_replay_of_all_but_the_last_answer(bank):
     s.submit(3, 0)                                 # the reopened query takes a new answer
     s.submit(None, 0)
     assert s.done and s.undo().query_id == 4 and not s.done and s.current.id == 4
+
+
+# -- robot-given start-goal pairs (version 2) ------------------------------------------------
+def _pair(n, goal=(1.6, 0.8)):
+    return PairEntry('pair', n, (-0.7, 0.8, 0.0), goal, bank_key=f'bank{n}', map_key='map0',
+                     time=5.0 + n, source='goal pose')
+
+
+def _on_pair(kind, k, choice=0):
+    return Entry(kind, k, choice if kind == 'pair_answer' else -1, k, k + 2, f'a{k}', f'b{k}',
+                 time=6.0 + k, source='/query/answer seq 9')
+
+
+def _mixed():
+    """Return a session: two plain answers, an undo, then two pairs with answers and an undo."""
+    return [_answer(1), _answer(2, 1), Entry('undo', 2), _pair(1), _on_pair('pair_answer', 2),
+            _on_pair('pair_answer', 3, 2), _on_pair('pair_undo', 3), _pair(2, (0.3, 2.3)),
+            _on_pair('pair_answer', 3, 1)]
+
+
+def _v1_journal(path):
+    """Write a version-1 journal (as the previous release wrote it): two plain lines."""
+    head = {'format': 'pref_learning_ros.journal', 'version': 1, **ID}
+    lines = [head] + [dict(_answer(1).__dict__), dict(Entry('undo', 1).__dict__)]
+    path.write_text(''.join(json.dumps(d, sort_keys=True) + '\n' for d in lines))
+
+
+def test_pair_entries_round_trip_with_their_lines_and_leave_the_plain_answers(tmp_path):
+    path = journal_path(tmp_path, 'pairs')
+    j = Journal.open(path, ID)
+    for e in _mixed():
+        j.append(e)
+    again = Journal.open(path, ID)
+    assert again.entries == j.entries and again.header['version'] == VERSION == 2
+    assert [e.query_id for e in again.answers] == [1]            # pair lines are not plain
+    pairs = again.pairs
+    assert [(p.entry.pair, p.line, p.entry.goal) for p in pairs] == [(1, 5, (1.6, 0.8)),
+                                                                     (2, 9, (0.3, 2.3))]
+    assert pairs[0].entry.start == (-0.7, 0.8, 0.0) and pairs[0].entry.bank_key == 'bank1'
+    assert [(n, e.kind, e.query_id, e.choice) for n, e in pairs[0].steps] == [
+        (6, 'pair_answer', 2, 0), (7, 'pair_answer', 3, 2), (8, 'pair_undo', 3, -1)]
+    assert [(n, e.query_id) for n, e in pairs[1].steps] == [(10, 3)]
+    line = json.loads(path.read_text().splitlines()[4])
+    assert line['kind'] == 'pair' and line['goal'] == [1.6, 0.8] and line['map_key'] == 'map0'
+
+
+def test_a_torn_pair_line_is_dropped_and_cut_before_the_next_append(tmp_path):
+    path = journal_path(tmp_path, 's')
+    j = Journal.open(path, ID)
+    for e in _mixed()[:5]:
+        j.append(e)
+    path.write_bytes(path.read_bytes()[:-11])             # the pair answer's write cut short
+    torn = Journal.open(path, ID)
+    assert torn.torn and [p.steps for p in torn.pairs] == [[]]
+    torn.append(_on_pair('pair_answer', 2, 1))
+    again = Journal.open(path, ID)
+    assert not again.torn and [(n, e.choice) for n, e in again.pairs[0].steps] == [(6, 1)]
+
+
+def test_a_version_1_journal_opens_and_is_upgraded_only_before_its_first_pair_line(tmp_path):
+    path = journal_path(tmp_path, 'old')
+    _v1_journal(path)
+    old = Journal.open(path, ID)
+    assert old.header['version'] == 1 and old.answers == [] and old.pairs == []
+    old.append(_answer(1, 1))                               # a plain line: still version 1
+    assert json.loads(path.read_text().splitlines()[0])['version'] == 1
+    old.append(_pair(1))
+    lines = path.read_text().splitlines()
+    assert json.loads(lines[0])['version'] == 2 and len(lines) == 5
+    again = Journal.open(path, ID)
+    assert [(e.query_id, e.choice) for e in again.answers] == [(1, 1)]
+    assert [p.line for p in again.pairs] == [5] and not path.with_suffix('.journal.tmp').exists()
+
+
+def test_pair_lines_in_a_version_1_journal_and_unknown_versions_are_refused(tmp_path):
+    path = journal_path(tmp_path, 'old')
+    _v1_journal(path)
+    with open(path, 'a') as fh:
+        fh.write(json.dumps(dict(_pair(1).__dict__)) + '\n')
+    with pytest.raises(JournalError, match="line 4: a 'pair' entry in a version-1 journal"):
+        Journal.open(path, ID)
+    head = {'format': 'pref_learning_ros.journal', 'version': 3, **ID}
+    path.write_text(json.dumps(head) + '\n')
+    with pytest.raises(JournalError, match='journal version 3, this code reads versions 1, 2'):
+        Journal.open(path, ID)
+
+
+@pytest.mark.parametrize('lines, msg', [
+    ([_pair(1), _answer(2)], "line 3: a plain-session 'answer' after robot-given pair 1"),
+    ([_on_pair('pair_answer', 1)], "line 2: a 'pair_answer' before any robot-given pair"),
+    ([_pair(1), _pair(3)], 'line 3: robot-given pair 3 opened after pair 1'),
+    ([{'kind': 'pair', 'pair': 1, 'start': [0, 0], 'goal': [1, 1], 'bank_key': 'x',
+       'map_key': 'y'}], 'line 2: bad journal entry'),
+    ([{'kind': 'pair', 'pair': 0, 'start': [0, 0, 0], 'goal': [1, 1], 'bank_key': 'x',
+       'map_key': 'y'}], 'line 2: bad journal entry'),
+])
+def test_misplaced_or_bad_pair_lines_are_refused_naming_the_line(tmp_path, lines, msg):
+    path = journal_path(tmp_path, 's')
+    Journal.open(path, ID)
+    with open(path, 'a') as fh:
+        for e in lines:
+            fh.write(json.dumps(e if isinstance(e, dict) else dict(e.__dict__)) + '\n')
+    before = path.read_bytes()
+    with pytest.raises(JournalError, match=msg):
+        Journal.open(path, ID)
+    assert path.read_bytes() == before
+
+
+def test_a_misplaced_append_is_refused_and_not_written(tmp_path):
+    path = journal_path(tmp_path, 's')
+    j = Journal.open(path, ID)
+    with pytest.raises(JournalError, match='before any robot-given pair'):
+        j.append(_on_pair('pair_undo', 1))
+    j.append(_pair(1))
+    with pytest.raises(JournalError, match="plain-session 'undo' after"):
+        j.append(Entry('undo', 1))
+    assert len(path.read_text().splitlines()) == 2 and len(j.entries) == 1

@@ -75,44 +75,45 @@ def restore(contexts: PairContexts, scenario: MapScenario,
     steps = 0
     for jp in pairs:
         e = jp.entry
-        where = f'journaled pair {e.pair} (line {jp.line}, goal ({e.goal[0]:.2f}, ' \
-            f'{e.goal[1]:.2f}))'
+        pair = f'journaled pair {e.pair} (goal ({e.goal[0]:.2f}, {e.goal[1]:.2f})'
+        where = f'{pair}, opened on line {jp.line})'
         try:
             bank = plan_bank(scenario, contexts.weights, e.start, e.goal)
         except ValueError as exc:
-            raise JournalError(f'{where} cannot be planned on this map: {exc}') from None
+            raise JournalError(f'line {jp.line}: {pair}) cannot be planned on this map: '
+                               f'{exc}') from None
         if bank_key(bank) != e.bank_key:
             now = map_key(scenario)
             why = (f'it was planned on map {e.map_key}, the map is now {now}'
                    if now != e.map_key else 'the same map: the planner or its settings differ')
-            raise JournalError(f'{where} does not fit: its paths are not the paths planned '
-                               f'now ({why})')
+            raise JournalError(f'line {jp.line}: {pair}) does not fit: its paths are not the '
+                               f'paths planned now ({why})')
         contexts.open_context(bank)
         if contexts.active != e.pair:
-            raise JournalError(f'{where} opens as pair {contexts.active}')
+            raise JournalError(f'line {jp.line}: {pair}) opens as pair {contexts.active}')
         keys = [path_key(p.features) for p in bank.paths]
         for line, s in jp.steps:
-            _step(contexts, s, keys, f'{where}, line {line}')
+            _step(contexts, s, keys, f'line {line}', where)
             steps += 1
     return steps
 
 
-def _step(c: PairContexts, s: Entry, keys: list[str], where: str) -> None:
+def _step(c: PairContexts, s: Entry, keys: list[str], line: str, where: str) -> None:
     """Replay one ``pair_answer`` or ``pair_undo`` line (``JournalError``: it does not fit)."""
     if s.kind == 'pair_undo':
         try:
             c.check_undo(s.query_id)
         except ValueError as exc:
-            raise JournalError(f'undo of query {s.query_id} on {where} does not replay: '
-                               f'{exc}') from None
+            raise JournalError(f'{line}: undo of query {s.query_id} on {where} does not '
+                               f'replay: {exc}') from None
         c.undo(s.query_id)
         return
     q: Any = c.current
     if q is None or (q.id, q.i, q.j) != (s.query_id, s.i, s.j):
-        raise JournalError(f'answer to query {s.query_id} on {where} does not replay: the '
-                           f'learner now asks {q}')
+        raise JournalError(f'{line}: answer to query {s.query_id} on {where} does not replay: '
+                           f'the learner now asks {q}')
     po = c.bank.path_of
     if (keys[po[s.i]], keys[po[s.j]]) != (s.key_a, s.key_b):
-        raise JournalError(f'answer to query {s.query_id} on {where}: its paths are not the '
-                           'paths of this pair')
+        raise JournalError(f'{line}: answer to query {s.query_id} on {where}: its paths are '
+                           'not the paths of this pair')
     c.submit(s.query_id, s.choice)
