@@ -138,6 +138,7 @@ class NavOutputs:
         self.journal, self._failed = journal, failed
         self._restoring: list[JournaledPair] = []   # journaled pairs waiting for the live map
         self.pending: Optional[str] = None         # why they wait: answers and poses are refused
+        self.refused: Optional[str] = None         # they did not fit: no pair opens any more
         self._unshown = False                      # restored pairs: show the query on on_session
 
     @property
@@ -189,7 +190,12 @@ class NavOutputs:
         weights, first, learner, history, next_id = self._session
         c = PairContexts(weights, learner=learner)
         c.seed(first, history, next_id)
-        steps = restore(c, self.scenario, self._restoring)       # JournalError: keep nothing
+        try:
+            steps = restore(c, self.scenario, self._restoring)   # JournalError: keep nothing
+        except JournalError as exc:
+            self.pending, self._restoring = None, []
+            self.refused = f'the journal does not fit ({exc}); nothing is asked'
+            raise
         n, last = len(self._restoring), self._restoring[-1].entry
         self.contexts, self._restoring, self.pending = c, [], None
         self.start, self.goal = tuple(last.start), tuple(last.goal)
@@ -202,7 +208,6 @@ class NavOutputs:
         try:
             text = self._restore()
         except JournalError as exc:
-            self.pending, self._restoring = None, []
             if self._failed is not None:
                 self._failed(f'journal {self.journal.path}: {exc}')
             return
@@ -251,8 +256,8 @@ class NavOutputs:
         try:
             if self._session is None:
                 raise ValueError('Ω is still being built; send the pose again when it is')
-            if self.pending is not None:
-                raise ValueError(self.pending)
+            if self.pending is not None or self.refused is not None:
+                raise ValueError(self.pending or self.refused)
             bank = plan_bank(self.scenario, self._session[0], start, goal)
             pair = 1 if self.contexts is None else self.contexts.active + 1
             self._write(opened(pair, start, goal, bank, self.scenario, time.time(), what),
