@@ -128,6 +128,23 @@ def test_a_restarted_learner_resumes_its_robot_given_pair(graph, tmp_path):
     assert len(journal_path(tmp_path / 'state', 'm').read_text().splitlines()) == 7
 
 
+def test_a_pair_command_the_journal_cannot_take_is_refused_and_changes_nothing(graph, tmp_path,
+                                                                               monkeypatch):
+    m = Map(graph, tmp_path)
+    _pair_session(m)
+    want = snapshot(m.learner)[0]
+
+    def disk_full(entry):
+        raise OSError(28, 'No space left on device')
+    monkeypatch.setattr(m.learner.journal, 'append', disk_full)
+    for text, reason in (('3:A', 'answer not taken'), ('undo', 'undo not done')):
+        m.send('query/answer', String(data=text), reason)
+        assert 'the journal cannot be written' in status(m.probe)['last']
+        assert snapshot(m.learner)[0] == want
+    m.send('goal_pose', _pose(PoseStamped, 0.3, 2.3), 'the pair is not opened')
+    assert snapshot(m.learner)[0] == want
+
+
 def test_pairs_planned_on_the_live_map_wait_for_it_then_restore(graph, tmp_path):
     m = Map(graph, tmp_path)
     _pair_session(m)
