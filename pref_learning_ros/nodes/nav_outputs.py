@@ -148,7 +148,7 @@ class NavOutputs:
     @property
     def owns_answers(self) -> bool:
         """Return whether answers go to a robot-given pair rather than the plain session."""
-        return self.contexts is not None or self.pending is not None
+        return self.contexts is not None or (self.pending or self.refused) is not None
 
     def _on_new_map(self, scen: MapScenario, summary: str) -> None:
         self._accepted(summary)
@@ -259,9 +259,10 @@ class NavOutputs:
             if self.pending is not None or self.refused is not None:
                 raise ValueError(self.pending or self.refused)
             bank = plan_bank(self.scenario, self._session[0], start, goal)
-            pair = 1 if self.contexts is None else self.contexts.active + 1
-            self._write(opened(pair, start, goal, bank, self.scenario, time.time(), what),
-                        'the pair is not opened')
+            if self.journal is not None:
+                pair = 1 if self.contexts is None else self.contexts.active + 1
+                self._write(opened(pair, start, goal, bank, self.scenario, time.time(), what),
+                            'the pair is not opened')
         except ValueError as exc:
             self._rejected(what, str(exc))
             return
@@ -292,10 +293,10 @@ class NavOutputs:
         Journal, then apply an answer (None: undo) on the active robot-given pair.
 
         ``ValueError`` with the reason, nothing changed: no such query, nothing to undo, the
-        journal cannot be written, or the journal's pairs are still waiting to be restored.
+        journal cannot be written, or the journal's pairs wait to be restored or were refused.
         """
-        if self.pending is not None:
-            raise ValueError(self.pending)
+        if self.pending is not None or self.refused is not None:
+            raise ValueError(self.pending or self.refused)
         c, now = self.contexts, time.time()
         if choice is None:
             self._write(undone(c, query_id, now, source), 'undo not done')
