@@ -6,7 +6,7 @@ import pytest
 
 
 def full_sort_top(features: np.ndarray, w: np.ndarray, k: int) -> tuple:
-    """The plain way: partition all rewards, then a stable sort of the chosen few."""
+    """Partition all rewards, then sort the chosen few stably (the plain way)."""
     r = features @ w
     idx = np.argpartition(-r, k - 1)[:k]
     idx = idx[np.argsort(-r[idx], kind='stable')]

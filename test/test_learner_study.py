@@ -5,12 +5,12 @@ import json
 import numpy as np
 from pref_learning_ros.environments import load_scenario
 from pref_learning_ros.experiments.learner_study import (Cell, cell_config, cell_records,
-                                                          memoise_banks, plan,
-                                                          reproduction_records, run_study)
-from pref_learning_ros.experiments.reproduce import reproduce
+                                                         memoise_banks, plan,
+                                                         reproduction_records, run_study)
 from pref_learning_ros.experiments.learner_tables import (median_zero_from,
                                                           questions_to_converge,
                                                           stopping_table)
+from pref_learning_ros.experiments.reproduce import reproduce
 from pref_learning_ros.experiments.simulation import run_once, SimulationConfig
 
 
@@ -77,5 +77,5 @@ def test_cells_configured_like_the_reproduction_take_its_records(tmp_path):
         assert got == fresh and logged[1].endswith('6 runs computed')
         assert cell_records(scen, cell, tmp_path / 'study', log=logged.append) == got
     # a cell the reproduction did not run (another temperature) finds nothing to borrow
-    assert ('mobile-s', cell_config(Cell('mobile-s', 'regret', temperature=3.0, runs=6,
-                                          iterations=3))) not in shared
+    hot = Cell('mobile-s', 'regret', temperature=3.0, runs=6, iterations=3)
+    assert ('mobile-s', cell_config(hot)) not in shared
