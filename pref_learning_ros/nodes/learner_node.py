@@ -323,9 +323,12 @@ class LearnerNode(GuardedNode):
             return
         if self.nav is not None and self.nav.owns_answers:   # goal_pose: answers and undo
             try:
-                self._note(self.nav.on_answer(qid, choice, source))
+                text = self.nav.on_answer(qid, choice, source)
             except ValueError as exc:
                 self._reject(f'answer {msg.data!r}', str(exc))
+                return
+            self.accepted, self.ack = self.accepted + 1, self.nav.last_ack   # as for the plain
+            self._note(text)
             return
         if self.session is None:
             self._reject(f'answer {msg.data!r}', self.failed or

@@ -139,6 +139,7 @@ class NavOutputs:
         self._restoring: list[JournaledPair] = []   # journaled pairs waiting for the live map
         self.pending: Optional[str] = None         # why they wait: answers and poses are refused
         self.refused: Optional[str] = None         # they did not fit: no pair opens any more
+        self.last_ack: Optional[str] = None        # the last pair command applied, as status ack
         self._unshown = False                      # restored pairs: show the query on on_session
 
     @property
@@ -302,9 +303,11 @@ class NavOutputs:
             self._write(undone(c, query_id, now, source), 'undo not done')
             last = c.answers[-1].query_id
             self._ask(c.undo(query_id))
+            self.last_ack = f'{last}:undo'
             return f'undid the answer to query {last} on pair {c.active}; asking it again'
         self._write(answered(c, query_id, choice, now, source), 'answer not taken')
         self._ask(c.submit(query_id, choice))
+        self.last_ack = f"{c.answers[-1].query_id}:{'AB='[choice]}"
         return f"accepted {query_id or ''}:{'AB='[choice]} on pair {c.active}"
 
     def _ask(self, q) -> None:

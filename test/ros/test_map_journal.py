@@ -96,6 +96,8 @@ def _pair_session(m):
     m.send('query/answer', String(data=f'{q}:B'), f'accepted {q}:B on pair 1')
     m.send('query/answer', String(data='same'), 'accepted :=')
     m.send('query/answer', String(data='undo'), f'undid the answer to query {q + 1} on pair 1')
+    st = status(m.probe)                      # pair commands are acknowledged like the others
+    assert st['ack'] == f'{q + 1}:undo' and st['accepted'] == 4
 
 
 def test_a_restarted_learner_resumes_its_robot_given_pair(graph, tmp_path):
