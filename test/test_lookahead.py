@@ -10,7 +10,8 @@ from pref_learning_ros.core.lookahead import (bayes_path, candidate_pairs, david
                                               expected_posterior_regret, LookaheadLearner,
                                               LookaheadSettings, max_regret_pair,
                                               regret_matrix, VARIANTS)
-from pref_learning_ros.core.lookahead_kernels import outcome_probabilities, PairCache
+from pref_learning_ros.core.lookahead_kernels import (outcome_probabilities, PairCache,
+                                                     pruned_posterior_regret)
 from pref_learning_ros.core.methods import ALL_METHODS, DEFAULT_METHOD, LOOKAHEAD_METHODS
 from pref_learning_ros.core.model import Path, Sense
 from pref_learning_ros.core.sample_learning import log_likelihood
@@ -269,3 +270,32 @@ def test_candidate_pairs_never_offer_a_path_without_a_weight():
     assert pairs.tolist() == [[0, 2], [0, 3], [2, 3]]
     assert candidate_pairs(mass, 2).tolist() == [[0, 2]]         # the two most plausible
     assert candidate_pairs(mass, 0).tolist() == pairs.tolist()   # 0: every askable path
+
+
+@pytest.mark.parametrize('nu', [0.0, 1.0])
+def test_pruned_kernel_matches_the_naive_loop(nu):
+    """float32 products, pruned weights, complement outcome: close to the exact loop."""
+    bank = small_bank()
+    rng = np.random.default_rng(4)
+    temps = np.array([0.5, 1.0, 2.0])
+    pi = rng.random((bank.size, 3))
+    pi[:5] *= 1e-14                                  # five weights all but ruled out
+    pi /= pi.sum()
+    regrets = regret_matrix(bank, 'difference')
+    allowed = np.zeros(bank.n_paths, dtype=bool)
+    allowed[bank.path_of] = True
+    pairs = np.array(list(itertools.combinations(range(bank.n_paths), 2)))
+    want = np.array([naive_lookahead(bank, pi, temps, a, b, nu, regrets) for a, b in pairs])
+    got = pruned_posterior_regret(bank.utilities, regrets, pi, temps, pairs, allowed, nu,
+                                  block=3)
+    np.testing.assert_allclose(got, want, rtol=1e-4, atol=1e-6)
+    assert int(np.argmin(got)) == int(np.argmin(want))
+
+
+def test_wide_variant_asks_beyond_the_30_most_plausible_paths():
+    st = VARIANTS['lookahead-wide']
+    assert st.top_paths == 100 and st.kernel == 'pruned'
+    with pytest.raises(ValueError, match='kernel'):
+        LookaheadSettings(likelihood='pmodel', kernel='pruned')
+    with pytest.raises(ValueError, match='kernel'):
+        LookaheadSettings(kernel='quick')

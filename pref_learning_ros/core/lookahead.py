@@ -25,13 +25,15 @@ import numpy as np
 from pref_learning_ros.core.bank import Bank
 from pref_learning_ros.core.blas_threads import single_thread
 from pref_learning_ros.core.learning import Answer, answer_for, NoQueryError, Query
-from pref_learning_ros.core.lookahead_kernels import masses_of, outcome_masses, PairCache
+from pref_learning_ros.core.lookahead_kernels import (masses_of, outcome_masses, PairCache,
+                                                     pruned_posterior_regret)
 from pref_learning_ros.core.methods import LOOKAHEAD_METHODS
 from pref_learning_ros.core.model import utility
 from pref_learning_ros.core.queries import RowAnswer
 
 LIKELIHOODS = ('logistic', 'pmodel')
 REGRETS = ('difference', 'ratio')
+KERNELS = ('exact', 'pruned')
 TIE_FLOOR = 1e-300
 
 
@@ -174,6 +176,7 @@ class LookaheadSettings:
     rel: float = 0.05                        # p-model "same" tolerance
     top_paths: int = 30                      # pairs of the K most plausible paths (0: all)
     estimate_regret: Optional[str] = None    # the estimate's loss (None: the same as regret)
+    kernel: str = 'exact'                    # 'pruned': lookahead_kernels.pruned_posterior_regret
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -188,6 +191,10 @@ class LookaheadSettings:
         if self.estimate_regret not in (None,) + REGRETS:
             raise ValueError(f'estimate_regret must be None or one of {REGRETS}, '
                              f'got {self.estimate_regret!r}')
+        if self.kernel not in KERNELS or (self.kernel == 'pruned'
+                                          and self.likelihood != 'logistic'):
+            raise ValueError(f'kernel must be one of {KERNELS} (pruned: logistic only), '
+                             f'got {self.kernel!r}')
         if (self.nu < 0 or not 0.5 < self.p < 1.0 or self.rel < 0 or self.top_paths < 0
                 or self.top_paths == 1):
             raise ValueError('need nu >= 0, 0.5 < p < 1, rel >= 0 and top_paths 0 (all) or >= 2')
@@ -316,9 +323,14 @@ class LookaheadLearner:
             return self.bank.path_of[i], self.bank.path_of[j], v
         mass = np.bincount(self.bank.path_of, weights=pi_w, minlength=self.bank.n_paths)
         pairs = candidate_pairs(np.where(self._allowed, mass, -1.0), st.top_paths)
-        score = expected_posterior_regret(self._util, self._regrets, pi, self._temps, pairs,
-                                          self._allowed, st.likelihood, st.nu, st.p, st.rel,
-                                          cache=self._pair_cache)
+        if st.kernel == 'pruned':
+            with single_thread():
+                score = pruned_posterior_regret(self._util, self._regrets, pi, self._temps,
+                                                pairs, self._allowed, st.nu)
+        else:
+            score = expected_posterior_regret(self._util, self._regrets, pi, self._temps,
+                                              pairs, self._allowed, st.likelihood, st.nu, st.p,
+                                              st.rel, cache=self._pair_cache)
         k = int(np.argmin(score))
         return int(pairs[k, 0]), int(pairs[k, 1]), float(score[k])
 
@@ -373,5 +385,7 @@ VARIANTS: dict[str, LookaheadSettings] = {
                                                   estimate_regret='ratio'),
     # the issue's prototype: told T = 1, every pair of askable paths (~10x the work on Driver)
     'lookahead-told-all': LookaheadSettings(temperatures=(1.0,), nu=0.0, top_paths=0),
+    # the default's model, asking among every pair of the 100 most plausible paths, pruned
+    'lookahead-wide': LookaheadSettings(top_paths=100, kernel='pruned'),
 }
 assert tuple(VARIANTS) == LOOKAHEAD_METHODS, 'methods.LOOKAHEAD_METHODS and VARIANTS differ'

@@ -101,3 +101,35 @@ class PairCache:
         while len(self._blocks) > self._n_blocks:
             self._blocks.popitem(last=False)
         return out
+
+
+def pruned_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.ndarray,
+                            temps: np.ndarray, pairs: np.ndarray, allowed: np.ndarray,
+                            nu: float, prune: float = 1e-9, block: int = 256) -> np.ndarray:
+    """
+    The logistic lookahead score of ``lookahead.expected_posterior_regret``, 2-4x faster.
+
+    Three approximations, each far below the score gaps that decide a query: weights whose
+    posterior mass is below ``prune`` × the largest are left out (each score moves by at most
+    ``prune · N · max R``); the regret products ``m_o @ Rᵀ`` are float32; the last outcome's
+    product is the posterior's minus the others' (the outcome masses sum to the posterior).
+    With ~170 paths and every pair of the 100 most plausible, the products are the cost.
+    """
+    pw = pi.sum(axis=1)
+    keep = pw > prune * pw.max()
+    util, pik = utilities[:, keep], pi[keep]
+    reg = np.ascontiguousarray(np.where(allowed[:, None], regrets, 0.0)[:, keep].T,
+                               dtype=np.float32)                          # (N', P)
+    prior_risk = pw[keep].astype(np.float32) @ reg                        # (P,)
+    out = np.empty(len(pairs))
+    for lo in range(0, len(pairs), block):
+        a, b = pairs[lo:lo + block, 0], pairs[lo:lo + block, 1]
+        masses = outcome_masses(util[a] - util[b], pik, temps, nu, np.float32)
+        risks = [m.astype(np.float32) @ reg for m in masses[:-1]]
+        risks.append(prior_risk[None, :] - sum(risks))
+        total = np.zeros(len(a))
+        for risk in risks:
+            risk[:, ~allowed] = np.inf                                   # never chosen
+            total += risk.min(axis=1)
+        out[lo:lo + block] = total
+    return out

@@ -20,6 +20,6 @@ SAMPLE_METHODS = ('entropy', 'volume', 'sample-regret')
 LOOKAHEAD_METHODS = ('lookahead', 'lookahead-told', 'lookahead-nu0', 'lookahead-ratio',
                      'lookahead-pmodel', 'lookahead-pmodel-ratio', 'bayes-regret',
                      'bayes-regret-ratio', 'lookahead-est-ratio', 'lookahead-told-est-ratio',
-                     'lookahead-told-all')
+                     'lookahead-told-all', 'lookahead-wide')
 ALL_METHODS = BANK_METHODS + SAMPLE_METHODS + LOOKAHEAD_METHODS
 DEFAULT_METHOD = 'lookahead'

@@ -202,7 +202,8 @@ def cell_records(scen: Scenario, cell: Cell, cache: FsPath, jobs: int = 1,
 FIRST_VARIANTS = (DEFAULT_METHOD, 'lookahead-told', 'lookahead-pmodel', 'bayes-regret',
                   'lookahead-ratio')
 TOLD_ALL = 'lookahead-told-all'          # the issue's prototype, told the users' T = 1
-ROBUST = (DEFAULT_METHOD, 'regret', 'entropy', TOLD_ALL)
+WIDE = 'lookahead-wide'                  # the default's model over more pairs, pruned kernel
+ROBUST = (DEFAULT_METHOD, 'regret', 'entropy', TOLD_ALL, WIDE)
 
 
 def _conditions(env: str) -> list[tuple[float, float]]:
@@ -218,6 +219,8 @@ ORDER = [
     ('mobile-s', DEFAULT_METHOD, 'other'), ('mobile-s', 'regret', 'other'),
     ('driver', DEFAULT_METHOD, 'other'),
     ('mobile-s', TOLD_ALL, ('main', 'other')), ('driver', TOLD_ALL, ('main', 'other')),
+    ('driver', WIDE, ('main', 'other')), ('mobile-s', WIDE, ('main', 'other')),
+    ('extended-driver', WIDE, 'main'),
     ('mobile-s', FIRST_VARIANTS, 'main'), ('driver', FIRST_VARIANTS, 'main'),
     ('mobile-s', 'entropy', 'other'), ('extended-driver', DEFAULT_METHOD, 'main'),
     ('mobile-s', 'sample-regret', 'main'), ('mobile-s', LOOKAHEAD_METHODS, 'main'),
@@ -254,12 +257,13 @@ def plan(envs: Sequence[str], methods: Optional[Sequence[str]] = None,
     for env in (e for e in ENVIRONMENTS if e in envs):
         if env == 'extended-driver':
             cells += [Cell(env, m, runs=runs) for m in
-                      (methods or (DEFAULT_METHOD, 'regret', 'sample-regret', 'entropy'))]
+                      (methods or (DEFAULT_METHOD, WIDE, 'regret', 'sample-regret',
+                                   'entropy'))]
             continue
         cells += [Cell(env, m, runs=runs) for m in names]
         cells += [Cell(env, m, temperature=t, indifference=d, runs=runs)
                   for t, d in _conditions(env) for m in ROBUST
-                  if d == 0.0 or env == 'mobile-s' or m == DEFAULT_METHOD]
+                  if d == 0.0 or env == 'mobile-s' or m in (DEFAULT_METHOD, WIDE)]
     return sorted(cells, key=_priority)
 
 
