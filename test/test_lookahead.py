@@ -11,7 +11,7 @@ from pref_learning_ros.core.lookahead import (bayes_path, candidate_pairs, david
                                               LookaheadSettings, max_regret_pair,
                                               regret_matrix, VARIANTS)
 from pref_learning_ros.core.lookahead_kernels import (outcome_probabilities, PairCache,
-                                                     pruned_posterior_regret)
+                                                      pruned_posterior_regret)
 from pref_learning_ros.core.methods import ALL_METHODS, DEFAULT_METHOD, LOOKAHEAD_METHODS
 from pref_learning_ros.core.model import Path, Sense
 from pref_learning_ros.core.sample_learning import log_likelihood

@@ -26,7 +26,7 @@ from pref_learning_ros.core.bank import Bank
 from pref_learning_ros.core.blas_threads import single_thread
 from pref_learning_ros.core.learning import Answer, answer_for, NoQueryError, Query
 from pref_learning_ros.core.lookahead_kernels import (masses_of, outcome_masses, PairCache,
-                                                     pruned_posterior_regret)
+                                                      pruned_posterior_regret)
 from pref_learning_ros.core.methods import LOOKAHEAD_METHODS
 from pref_learning_ros.core.model import utility
 from pref_learning_ros.core.queries import RowAnswer

@@ -107,7 +107,7 @@ def pruned_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.n
                             temps: np.ndarray, pairs: np.ndarray, allowed: np.ndarray,
                             nu: float, prune: float = 1e-9, block: int = 256) -> np.ndarray:
     """
-    The logistic lookahead score of ``lookahead.expected_posterior_regret``, 2-4x faster.
+    Score pairs as ``lookahead.expected_posterior_regret`` does (logistic), 2-4x faster.
 
     Three approximations, each far below the score gaps that decide a query: weights whose
     posterior mass is below ``prune`` × the largest are left out (each score moves by at most
