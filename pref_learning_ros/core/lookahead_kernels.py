@@ -103,6 +103,36 @@ class PairCache:
         return out
 
 
+def _slab_masses(delta: np.ndarray, pi: np.ndarray, temps: np.ndarray, nu: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return ``m_A, m_B`` (B, N) float32: the Davidson masses, one temperature slab at a time.
+
+    ``h = e^{−x/2}`` with ``x = Δ/T`` clipped to ±80 (beyond it a probability is below 1e-17):
+    ``P(A) = 1/(1 + h² + ν h)``, ``P(B) = h² P(A)``. A slab of (B, N) stays in cache, and a
+    temperature the posterior has ruled out (no mass left) is skipped.
+    """
+    d = delta.astype(np.float32)
+    m_a, m_b = np.zeros_like(d), np.zeros_like(d)
+    x, h, h2 = np.empty_like(d), np.empty_like(d), np.empty_like(d)
+    for g, t in enumerate(temps):
+        w = pi[:, g].astype(np.float32)
+        if not w.any():
+            continue
+        np.multiply(d, np.float32(-0.5 / t), out=x)
+        np.clip(x, -40.0, 40.0, out=x)
+        np.exp(x, out=h)
+        np.multiply(h, h, out=h2)
+        np.multiply(h, np.float32(nu), out=x)
+        x += h2
+        x += 1.0
+        np.divide(w, x, out=x)                    # π P(A)
+        m_a += x
+        x *= h2                                   # π P(B)
+        m_b += x
+    return m_a, m_b
+
+
 def pruned_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.ndarray,
                             temps: np.ndarray, pairs: np.ndarray, allowed: np.ndarray,
                             nu: float, prune: float = 1e-9, block: int = 256) -> np.ndarray:
@@ -117,15 +147,16 @@ def pruned_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.n
     """
     pw = pi.sum(axis=1)
     keep = pw > prune * pw.max()
-    util, pik = utilities[:, keep], pi[keep]
+    util = utilities[:, keep]
+    pik = np.where(pi[keep] > prune * pi.max(), pi[keep], 0.0)       # particles, likewise
     reg = np.ascontiguousarray(np.where(allowed[:, None], regrets, 0.0)[:, keep].T,
                                dtype=np.float32)                          # (N', P)
     prior_risk = pw[keep].astype(np.float32) @ reg                        # (P,)
     out = np.empty(len(pairs))
     for lo in range(0, len(pairs), block):
         a, b = pairs[lo:lo + block, 0], pairs[lo:lo + block, 1]
-        masses = outcome_masses(util[a] - util[b], pik, temps, nu, np.float32)
-        risks = [m.astype(np.float32) @ reg for m in masses[:-1]]
+        m_a, m_b = _slab_masses(util[a] - util[b], pik, temps, nu)
+        risks = [m_a @ reg] + ([m_b @ reg] if nu > 0 else [])           # "same": complement
         risks.append(prior_risk[None, :] - sum(risks))
         total = np.zeros(len(a))
         for risk in risks:
