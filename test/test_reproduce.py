@@ -3,6 +3,7 @@
 import json
 
 from pref_learning_ros.cli import main
+from pref_learning_ros.core.methods import DEFAULT_METHOD
 from pref_learning_ros.environments import load_scenario
 from pref_learning_ros.errors import ScenarioError
 from pref_learning_ros.experiments.learner_study import run_study
@@ -55,7 +56,8 @@ def test_reproduce_quick_end_to_end_and_resume(tmp_path, capsys):
 def test_reproduce_quick_with_ablations(tmp_path):
     out = tmp_path / 'rep'
     study = tmp_path / 'study'
-    run_study(['mobile-s'], study, runs=2, methods=['regret', 'lookahead'], log=lambda s: None)
+    run_study(['mobile-s'], study, runs=2, methods=['regret', DEFAULT_METHOD],
+              log=lambda s: None)
     assert main(QUICK + ['--out', str(out), '--ablations',
                          '--study', str(study / 'results.json')]) == 0
     env = json.loads((out / 'results.json').read_text())['environments']['mobile-s']
@@ -70,8 +72,8 @@ def test_reproduce_quick_with_ablations(tmp_path):
         assert label in report
     # the learner study's tables, read from its results.json, with their headings demoted
     for label in ('## Learner study (issue 12)', '### Ablation (user temperature 1',
-                  '### Robustness', '### Stopping rule of `lookahead`',
-                  '| mobile-s | `lookahead` |'):
+                  '### Robustness', f'### Stopping rule of `{DEFAULT_METHOD}`',
+                  f'| mobile-s | `{DEFAULT_METHOD}` |'):
         assert label in report
     assert main(QUICK + ['--out', str(out), '--ablations',
                          '--study', str(tmp_path / 'none.json')]) == 0

@@ -22,4 +22,4 @@ LOOKAHEAD_METHODS = ('lookahead', 'lookahead-told', 'lookahead-nu0', 'lookahead-
                      'bayes-regret-ratio', 'lookahead-est-ratio', 'lookahead-told-est-ratio',
                      'lookahead-told-all', 'lookahead-wide')
 ALL_METHODS = BANK_METHODS + SAMPLE_METHODS + LOOKAHEAD_METHODS
-DEFAULT_METHOD = 'lookahead'
+DEFAULT_METHOD = 'lookahead-wide'

@@ -202,8 +202,9 @@ def cell_records(scen: Scenario, cell: Cell, cache: FsPath, jobs: int = 1,
 FIRST_VARIANTS = (DEFAULT_METHOD, 'lookahead-told', 'lookahead-pmodel', 'bayes-regret',
                   'lookahead-ratio')
 TOLD_ALL = 'lookahead-told-all'          # the issue's prototype, told the users' T = 1
-WIDE = 'lookahead-wide'                  # the default's model over more pairs, pruned kernel
-ROBUST = (DEFAULT_METHOD, 'regret', 'entropy', TOLD_ALL, WIDE)
+WIDE = 'lookahead-wide'                  # the default: lookahead over more pairs, pruned kernel
+PREVIOUS = 'lookahead'                   # the default before it (pairs of the top 30 paths)
+ROBUST = tuple(dict.fromkeys((DEFAULT_METHOD, PREVIOUS, 'regret', 'entropy', TOLD_ALL)))
 
 
 def _conditions(env: str) -> list[tuple[float, float]]:
@@ -219,8 +220,8 @@ ORDER = [
     ('mobile-s', DEFAULT_METHOD, 'other'), ('mobile-s', 'regret', 'other'),
     ('driver', DEFAULT_METHOD, 'other'),
     ('mobile-s', TOLD_ALL, ('main', 'other')), ('driver', TOLD_ALL, ('main', 'other')),
-    ('driver', WIDE, ('main', 'other')), ('mobile-s', WIDE, ('main', 'other')),
-    ('extended-driver', WIDE, 'main'),
+    ('driver', PREVIOUS, ('main', 'other')), ('mobile-s', PREVIOUS, ('main', 'other')),
+    ('extended-driver', PREVIOUS, 'main'),
     ('mobile-s', FIRST_VARIANTS, 'main'), ('driver', FIRST_VARIANTS, 'main'),
     ('mobile-s', 'entropy', 'other'), ('extended-driver', DEFAULT_METHOD, 'main'),
     ('mobile-s', 'sample-regret', 'main'), ('mobile-s', LOOKAHEAD_METHODS, 'main'),
@@ -257,13 +258,13 @@ def plan(envs: Sequence[str], methods: Optional[Sequence[str]] = None,
     for env in (e for e in ENVIRONMENTS if e in envs):
         if env == 'extended-driver':
             cells += [Cell(env, m, runs=runs) for m in
-                      (methods or (DEFAULT_METHOD, WIDE, 'regret', 'sample-regret',
-                                   'entropy'))]
+                      (methods or dict.fromkeys((DEFAULT_METHOD, PREVIOUS, 'regret',
+                                                 'sample-regret', 'entropy')))]
             continue
         cells += [Cell(env, m, runs=runs) for m in names]
         cells += [Cell(env, m, temperature=t, indifference=d, runs=runs)
                   for t, d in _conditions(env) for m in ROBUST
-                  if d == 0.0 or env == 'mobile-s' or m in (DEFAULT_METHOD, WIDE)]
+                  if d == 0.0 or env == 'mobile-s' or m in (DEFAULT_METHOD, PREVIOUS)]
     return sorted(cells, key=_priority)
 
 
