@@ -19,6 +19,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 
+from pref_learning_ros.core.methods import DEFAULT_METHOD  # noqa: E402
 from pref_learning_ros.core.users import LogisticUser, SimulatedUser  # noqa: E402
 from pref_learning_ros.environments import load_scenario  # noqa: E402
 from pref_learning_ros.experiments.simulation import (make_learner, run_streams,  # noqa: E402
@@ -53,7 +54,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--runs', type=int, default=5)
     ap.add_argument('--env', action='append', help='default: mobile-s and driver')
-    ap.add_argument('--method', default='lookahead')
+    ap.add_argument('--method', default=DEFAULT_METHOD)
     a = ap.parse_args()
     for env in a.env or ['mobile-s', 'driver']:
         figs = {}
