@@ -3,7 +3,8 @@ Entropy benchmarks (issues 5, 13): one information-gain selection and one MH pos
 
 Pairs are 500,000 differences of Driver-scale random features (4-D and 10-D) and M = 100
 posterior samples, as in the published Driver experiments. Every figure is printed beside the
-previous release's code (ac645d6, frozen in ``test/naive_kernels.py``) on the same inputs in
+previous release's code (ac645d6, frozen in ``test/naive_kernels.py``; the MH update beside the
+step-by-step sampler of 740ab76, ``test/previous_mh.py``) on the same inputs in
 the same run, repeats interleaved, as a ratio. Medians of wall time and of process CPU time
 (the machine is shared: CPU time is what one core spends; wall time includes waiting).
 """
@@ -26,6 +27,7 @@ import naive_kernels as previous  # noqa: E402
 import numpy as np  # noqa: E402
 from pref_learning_ros.core.blas_threads import single_thread  # noqa: E402
 from pref_learning_ros.core.sample_learning import best_information_gain, mh_samples  # noqa: E402
+import previous_mh  # noqa: E402
 
 
 def interleaved(fns: dict[str, Callable[[], object]], repeats: int
@@ -78,11 +80,17 @@ def bench_dimension(d: int, repeats: int) -> None:
     print(f'    peak traced memory {mem_new:.0f} MiB (target <= 200 MiB), previous '
           f'{mem_old:.0f} MiB')
     seeds = [int(s) for s in rng.integers(0, 2 ** 31, size=repeats)]
-    mh = interleaved({'new': lambda: mh_samples(answers, d, np.random.default_rng(seeds[0]))},
+    mh = interleaved({'new': lambda: mh_samples(answers, d, np.random.default_rng(seeds[0])),
+                      'old': lambda: previous_mh.mh_samples(answers, d,
+                                                            np.random.default_rng(seeds[0]))},
                      repeats)
+    same_mh = np.array_equal(mh_samples(answers, d, np.random.default_rng(seeds[0])),
+                             previous_mh.mh_samples(answers, d, np.random.default_rng(seeds[0])))
     print(f'    one MH update (10 answers, 6,000 proposals): median wall {mh["new"][0] * 1e3:.1f}'
-          f' ms, CPU {mh["new"][1] * 1e3:.1f} ms (target <= 20 ms; the sampler is unchanged '
-          f'since ac645d6, ratio 1.0)')
+          f' ms, CPU {mh["new"][1] * 1e3:.1f} ms (target <= 20 ms), step-by-step sampler '
+          f'(test/previous_mh.py) {mh["old"][1] * 1e3:.1f} ms CPU -> '
+          f'{mh["old"][1] / mh["new"][1]:.2f}x; '
+          f'{"bitwise equal samples" if same_mh else "DIFFERENT samples"}')
 
 
 def main() -> None:
