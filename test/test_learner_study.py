@@ -79,3 +79,10 @@ def test_cells_configured_like_the_reproduction_take_its_records(tmp_path):
     # a cell the reproduction did not run (another temperature) finds nothing to borrow
     hot = Cell('mobile-s', 'regret', temperature=3.0, runs=6, iterations=3)
     assert ('mobile-s', cell_config(hot)) not in shared
+
+
+def test_a_cell_with_indifference_gives_same_answers(tmp_path):
+    """δ reaches the simulated user (not run_once's ``derived`` flag): a huge δ, all "same"."""
+    cell = Cell('mobile-s', 'regret', indifference=1e9, runs=2, iterations=3)
+    recs = cell_records(load_scenario('mobile-s'), cell, tmp_path, log=lambda s: None)
+    assert [r['answers'] for r in recs] == [['=', '=', '='], ['=', '=', '=']]

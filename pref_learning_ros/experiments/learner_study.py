@@ -59,7 +59,7 @@ def _worker(args: tuple[str, Cell, int]) -> dict[str, Any]:
     env, cell, run = args
     cfg = SimulationConfig(method=cell.method, runs=cell.runs, iterations=cell.iterations,
                            seed=cell.seed, temperature=cell.temperature)
-    return _slim(run_once(load_scenario(env), cfg, run, cell.indifference))
+    return _slim(run_once(load_scenario(env), cfg, run, indifference=cell.indifference))
 
 
 def _memo_file(cache: Optional[FsPath], env: str) -> Optional[FsPath]:
@@ -192,7 +192,8 @@ def cell_records(scen: Scenario, cell: Cell, cache: FsPath, jobs: int = 1,
             recs = pool.map(_worker, [(cell.env, cell, r) for r in range(cell.runs)],
                             chunksize=4)
     else:
-        recs = [_slim(run_once(scen, cfg, r, cell.indifference)) for r in range(cell.runs)]
+        recs = [_slim(run_once(scen, cfg, r, indifference=cell.indifference))
+                for r in range(cell.runs)]
     _write_cell(path, recs)
     log(f'[study] {cell.key}: {cell.runs} runs computed')
     return recs
