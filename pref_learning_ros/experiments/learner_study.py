@@ -239,7 +239,8 @@ def _priority(c: Cell) -> tuple:
     kind = 'main' if c.temperature == 1.0 and c.indifference == 0.0 else 'other'
     for k, (env, methods, which) in enumerate(ORDER):
         names = (methods,) if isinstance(methods, str) else methods
-        if c.env == env and c.method in names and kind in which:
+        kinds = (which,) if isinstance(which, str) else which
+        if c.env == env and c.method in names and kind in kinds:
             return (k, c.temperature, c.indifference)
     return (len(ORDER), c.env, c.method)
 

@@ -40,6 +40,12 @@ class Graph:
         self.executor.add_node(node)
         return node
 
+    def remove(self, node: Any) -> None:
+        """Take a node out of the test (a node that goes away: killed, crashed, stopped)."""
+        self.executor.remove_node(node)
+        self.nodes.remove(node)
+        node.destroy_node()
+
     def spin_until(self, done: Callable[[], bool], timeout: float = 10.0) -> bool:
         """Spin in short slices until ``done()`` holds or ``timeout`` seconds pass."""
         end = time.monotonic() + timeout

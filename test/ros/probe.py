@@ -6,6 +6,7 @@ from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+import yaml
 
 LATCHED_DEEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -35,3 +36,9 @@ class Probe(Node):
 
     def last(self, topic: str) -> Any:
         return self.got[topic][-1] if self.got[topic] else None
+
+
+def query_status(probe: Probe) -> dict:
+    """Return the last ``query/status`` the probe got, parsed ({} before the first)."""
+    msg = probe.last('query/status')
+    return yaml.safe_load(msg.data) if msg is not None else {}

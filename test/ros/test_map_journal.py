@@ -11,25 +11,13 @@ from pref_learning_ros.environments import load_scenario
 from pref_learning_ros.nodes.common import LATCHED
 from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
-from probe import Probe
+from probe import Probe, query_status as status
 import pytest
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 from test_map_nodes import _pose, scenario_file
-import yaml
 
 GOAL = (1.6, 0.8)
-
-
-def status(probe):
-    msg = probe.last('query/status')
-    return yaml.safe_load(msg.data) if msg is not None else {}
-
-
-def remove(graph, node):
-    graph.executor.remove_node(node)
-    graph.nodes.remove(node)
-    node.destroy_node()
 
 
 def serve_map(graph, scen, name='map_server'):
@@ -67,7 +55,7 @@ class Map:
         return node
 
     def restart(self):
-        remove(self.graph, self.learner)
+        self.graph.remove(self.learner)
         self.learner = self.start()
         return self.learner
 
@@ -151,7 +139,7 @@ def test_pairs_planned_on_the_live_map_wait_for_it_then_restore(graph, tmp_path)
     m = Map(graph, tmp_path)
     _pair_session(m)
     want, est, _ = snapshot(m.learner)
-    remove(graph, m.server)                         # the map_server is gone: no live map
+    graph.remove(m.server)                         # the map_server is gone: no live map
     again = m.restart()
     assert graph.spin_until(lambda: status(m.probe).get('state') == 'waiting')
     assert 'waiting for it on /map' in status(m.probe)['reason']

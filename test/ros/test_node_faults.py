@@ -12,11 +12,11 @@ from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 from pref_learning_ros.nodes.trust import GRACE_S
 from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
-from probe import Probe
+from probe import Probe, query_status as status
 import pytest
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
-from test_session import NAMES, reference, start, status, TOPICS
+from test_session import NAMES, reference, start, TOPICS
 import yaml
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

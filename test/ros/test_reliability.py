@@ -8,11 +8,10 @@ from pref_learning_ros.experiments.simulation import run_once, SimulationConfig
 from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
-from probe import Probe
+from probe import Probe, query_status as status
 import pytest
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
-import yaml
 
 SCEN = load_scenario('mobile-s')
 TOPICS = {'query/answer': String, 'query/status': String, 'query/summary': String,
@@ -22,17 +21,6 @@ FAST = {'heartbeat_period': 0.1}
 
 def _p(**kw):
     return [Parameter(k, value=v) for k, v in kw.items()]
-
-
-def status(probe):
-    msg = probe.last('query/status')
-    return yaml.safe_load(msg.data) if msg is not None else {}
-
-
-def remove(graph, node):
-    graph.executor.remove_node(node)
-    graph.nodes.remove(node)
-    node.destroy_node()
 
 
 def learner(graph, **kw):
@@ -66,7 +54,7 @@ def test_answers_are_journaled_acknowledged_undone_and_resumed(graph, tmp_path):
     lines = journal_path(tmp_path, 'op-1').read_text().splitlines()
     assert len(lines) == 1 + 7                            # header + every accepted command
     want = (first.session.current, first.session.learner.log_posterior)
-    remove(graph, first)                                  # the learner goes away ...
+    graph.remove(first)                                  # the learner goes away ...
     again = learner(graph, **kw)                          # ... and comes back
     assert graph.spin_until(lambda: again.session is not None, timeout=15)
     assert again.session.current == want[0] and again.session.iteration == 3
@@ -80,7 +68,7 @@ def test_a_journal_of_another_set_up_refuses_to_start(graph, tmp_path):
     graph.add(PlannerNode)
     first = learner(graph, session='s', journal_folder=str(tmp_path))
     assert graph.spin_until(lambda: first.session is not None, timeout=15)
-    remove(graph, first)
+    graph.remove(first)
     with pytest.raises(ValueError, match='another session set-up'):
         learner(graph, session='s', journal_folder=str(tmp_path), seed=3)
     with pytest.raises(ValueError, match='session name'):
@@ -95,7 +83,7 @@ def test_no_planner_says_waiting_and_the_build_resumes_when_one_returns(graph):
     assert status(probe)['reason'] == 'no planner'
     planner = graph.add(PlannerNode, parameter_overrides=_p(start_goal_pair=2))
     assert graph.spin_until(lambda: len(node.replies) >= 5, timeout=10)
-    remove(graph, planner)                                # killed in the middle of the build
+    graph.remove(planner)                                # killed in the middle of the build
     assert graph.spin_until(lambda: status(probe).get('state') == 'waiting', timeout=3)
     assert status(probe)['reason'] == 'no planner'
     kept = len(node.replies)
@@ -115,7 +103,7 @@ def test_no_answer_says_waiting_and_the_session_completes_when_the_proxy_returns
     user = graph.add(UserProxyNode, parameter_overrides=_p(seed=1, run=1, answer_delay=0.1))
     assert graph.spin_until(lambda: node.session is not None and node.session.iteration >= 3,
                             timeout=20)
-    remove(graph, user)                                   # the proxy is lost mid-session
+    graph.remove(user)                                   # the proxy is lost mid-session
     assert graph.spin_until(lambda: status(probe).get('state') == 'waiting', timeout=3)
     st = status(probe)
     assert st['reason'] == 'no answer for 0.8 s' and st['query_age_s'] >= 0.8
@@ -134,7 +122,7 @@ def test_a_restarted_proxy_answers_the_open_query_again(graph):
     user = graph.add(UserProxyNode, parameter_overrides=_p(answer_delay=0.3))
     assert graph.spin_until(lambda: node.session is not None and node.session.iteration >= 2,
                             timeout=20)
-    remove(graph, user)                                   # gone with an answer pending
+    graph.remove(user)                                   # gone with an answer pending
     graph.spin_for(0.5)
     graph.add(UserProxyNode)
     assert graph.spin_until(lambda: status(probe).get('state') == 'done', timeout=30)
@@ -181,8 +169,8 @@ def test_a_journal_replayed_against_other_paths_fails_and_takes_no_answers(graph
     assert graph.spin_until(lambda: pub.get_subscription_count() > 0)
     pub.publish(String(data='1:A'))
     assert graph.spin_until(lambda: first.accepted == 1)
-    remove(graph, first)
-    remove(graph, planner)
+    graph.remove(first)
+    graph.remove(planner)
     graph.add(PlannerNode, parameter_overrides=_p(start_goal_pair=1))   # other paths
     again = learner(graph, **kw)
     assert graph.spin_until(lambda: status(probe).get('state') == 'failed', timeout=15)

@@ -16,7 +16,7 @@ from pref_learning_ros.nodes.common import LATCHED
 from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
-from probe import Probe
+from probe import Probe, query_status as status
 import pytest
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.parameter import Parameter
@@ -50,11 +50,6 @@ def start(graph, seed=0, run=0, iterations=10, proxy=True, learner_kw=None, prox
         user = graph.add(UserProxyNode, parameter_overrides=_p(seed=seed, run=run,
                                                                **(proxy_kw or {})))
     return probe, learner, user
-
-
-def status(probe):
-    msg = probe.last('query/status')
-    return yaml.safe_load(msg.data) if msg is not None else {}
 
 
 def reference(seed, run, iterations=10):
