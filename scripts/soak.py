@@ -25,6 +25,8 @@ import time
 import numpy as np
 import yaml
 
+from pref_learning_ros.core.methods import ALL_METHODS, DEFAULT_METHOD
+
 
 def _spawn(node, params, env, log_level):
     """Start one node process as the demo's runner does."""
@@ -50,7 +52,7 @@ def rss_kb(pid: int) -> int:
     raise RuntimeError(f'no VmRSS for pid {pid}')
 
 
-def ros_soak(n: int, domain: int, folder: str, method: str = 'lookahead') -> dict:
+def ros_soak(n: int, domain: int, folder: str, method: str = DEFAULT_METHOD) -> dict:
     """Run the three nodes until ``n`` answers; return latencies per iteration and RSS."""
     from pref_learning_ros.nodes.process_runner import node_env as _env
     env = _env(domain)
@@ -130,7 +132,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--answers', type=int, default=2000)
-    ap.add_argument('--method', default='lookahead', help='learner method (default: the default)')
+    ap.add_argument('--method', default=DEFAULT_METHOD, choices=ALL_METHODS,
+                    help=f'learner method (default: the node default, {DEFAULT_METHOD})')
     default_domain = int(os.environ.get('ROS_DOMAIN_ID') or 1 + os.getpid() % 100)
     ap.add_argument('--domain-id', type=int, default=default_domain)
     args = ap.parse_args(argv)
