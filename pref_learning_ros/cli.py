@@ -106,11 +106,12 @@ def _add_reproduce(sub) -> None:
     _add_jobs(rp)
     rp.add_argument('--env', action='append', help='environment (repeatable; default all)')
     rp.add_argument('--ablations', action='store_true',
-                    help='also run sample-regret, regret-literal and random on the same users')
+                    help='also run sample-regret, regret-literal and random on the same users, '
+                    'into ablations.json and ablations.md')
     rp.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
     rp.add_argument('--study', default='reports/learners/results.json', metavar='FILE',
-                    help="with --ablations: the learner study's results.json whose tables the "
-                    'report adds (default: %(default)s)')
+                    help="with --ablations: the learner study's results.json whose tables "
+                    'ablations.md adds (default: %(default)s)')
     rp.add_argument('--quiet', action='store_true', help='no progress bars')
     rp.add_argument('--dry-run', action='store_true',
                     help='list the chunks to compute and the estimated time per experiment; '

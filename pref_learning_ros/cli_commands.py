@@ -157,7 +157,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     done = {k: round(v, 1) for k, v in wall.items() if v > 0}
     print(f'wall time {time.perf_counter() - t:.0f} s; each part done after (s): '
           + (json.dumps(done) if done else 'all read back from the cache'))
-    print(f'wrote {Path(args.out) / "report.md"}')
+    out = Path(args.out)
+    print(f'wrote {out / "report.md"}' + (f' and {out / "ablations.md"}' if args.ablations
+                                          else ''))
     return 0
 
 

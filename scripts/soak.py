@@ -23,9 +23,8 @@ import tempfile
 import time
 
 import numpy as np
-import yaml
-
 from pref_learning_ros.core.methods import ALL_METHODS, DEFAULT_METHOD
+import yaml
 
 
 def _spawn(node, params, env, log_level):

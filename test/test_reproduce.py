@@ -58,26 +58,38 @@ def test_reproduce_quick_with_ablations(tmp_path):
     study = tmp_path / 'study'
     run_study(['mobile-s'], study, runs=2, methods=['regret', DEFAULT_METHOD],
               log=lambda s: None)
+    assert main(QUICK + ['--out', str(out)]) == 0
+    plain = {f: (out / f).read_bytes() for f in ('results.json', 'report.md')}
+    assert not (out / 'ablations.json').exists() and not (out / 'ablations.md').exists()
     assert main(QUICK + ['--out', str(out), '--ablations',
                          '--study', str(study / 'results.json')]) == 0
-    env = json.loads((out / 'results.json').read_text())['environments']['mobile-s']
-    assert set(env['ablations']) == {'sample-regret', 'regret-literal', 'random'}
+    # the paper's part is the same file with or without the ablations
+    assert {f: (out / f).read_bytes() for f in plain} == plain
+    abl = json.loads((out / 'ablations.json').read_text())
+    env = abl['environments']['mobile-s']
+    assert abl['config'] == json.loads(plain['results.json'])['config']
+    assert set(env['ablations']) == set(env['seconds']) == {'sample-regret', 'regret-literal',
+                                                            'random'}
     for label, a in env['ablations'].items():
         assert len(a['path_error']['mean']) == 3 and len(a['p_vs_regret']) == 3
         assert all(0.0 <= p <= 1.0 for p in a['p_vs_regret'])
         assert 0.5 <= a['easiness_mean'] <= 1.0
-    assert (out / 'ablations_mobile-s.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
-    report = (out / 'report.md').read_text()
-    for label in ('| sample-regret |', '| regret-literal |', '| random |', 'Ablations took'):
+    assert env['figure'] == 'ablations_mobile-s.png'
+    assert (out / env['figure']).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    report = (out / 'ablations.md').read_text()
+    for label in ('## mobile-s', '| regret |', '| entropy |', '| sample-regret |',
+                  '| regret-literal |', '| random |', 'The ablations took',
+                  '![ablations_mobile-s.png](ablations_mobile-s.png)'):
         assert label in report
     # the learner study's tables, read from its results.json, with their headings demoted
     for label in ('## Learner study (issue 12)', '### Ablation (user temperature 1',
                   '### Robustness', f'### Stopping rule of `{DEFAULT_METHOD}`',
                   f'| mobile-s | `{DEFAULT_METHOD}` |'):
         assert label in report
+    assert 'sample-regret' not in (out / 'report.md').read_text()
     assert main(QUICK + ['--out', str(out), '--ablations',
                          '--study', str(tmp_path / 'none.json')]) == 0
-    assert 'No learner study results at' in (out / 'report.md').read_text()
+    assert 'No learner study results at' in (out / 'ablations.md').read_text()
 
 
 def test_reproduce_refuses_an_unknown_environment_before_writing(tmp_path):

@@ -279,7 +279,8 @@ def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
 
     ``shard = (k, n)`` computes only the cells at plan positions ``≡ k (mod n)`` (the others
     are read from the cache if there), so n processes can share the work. ``reproduction``
-    (the reproduction's ``results.json``) adds its per-method figures as reference rows.
+    (the reproduction's ``results.json``) adds its per-method figures as reference rows, with
+    those of the ``ablations.json`` beside it.
     """
     from pref_learning_ros.environments.loading import load_scenario
     from pref_learning_ros.experiments.learner_tables import render_report, summarise_cell
@@ -304,7 +305,10 @@ def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
     out.mkdir(parents=True, exist_ok=True)
     from pref_learning_ros.experiments.learner_tables import add_tests, reproduction_rows
     if reproduction is not None and reproduction.exists():
-        results['reproduction'] = reproduction_rows(json.loads(reproduction.read_text()))
+        abl = reproduction.with_name('ablations.json')
+        results['reproduction'] = reproduction_rows(
+            json.loads(reproduction.read_text()),
+            json.loads(abl.read_text()) if abl.exists() else None)
     add_tests(results, cache, plan(envs, methods, runs))
     (out / 'results.json').write_text(json.dumps(results, indent=1))
     (out / 'report.md').write_text(render_report(results))

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path as FsPath
-from typing import Any, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 from scipy import stats
@@ -165,17 +165,19 @@ def stopping_lines(cells: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def reproduction_rows(doc: dict[str, Any]) -> list[dict[str, Any]]:
+def reproduction_rows(doc: dict[str, Any], ablations: Optional[dict[str, Any]] = None
+                      ) -> list[dict[str, Any]]:
     """
     Return the reproduction's per-method figures (``reports/reproduction/results.json``).
 
-    Same seed, runs and users as the study, so they stand for cells too costly to recompute
-    here (Driver's MH learners); only per-run tests need the study's own records.
+    ``ablations``: its ``ablations.json``, whose methods are added. Same seed, runs and users
+    as the study, so they stand for cells too costly to recompute here (Driver's MH learners);
+    only per-run tests need the study's own records.
     """
     rows = []
+    extra = (ablations or {}).get('environments', {})
     for env, v in doc.get('environments', {}).items():
-        named = {**v.get('summary', {}),
-                 **{k: a.get('summary', a) for k, a in v.get('ablations', {}).items()}}
+        named = {**v.get('summary', {}), **extra.get(env, {}).get('ablations', {})}
         for method, s in named.items():
             pe = s['path_error']
             rows.append({'env': env, 'method': method,

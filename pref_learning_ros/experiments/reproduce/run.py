@@ -5,10 +5,12 @@ Every run of every (environment, method) experiment and every generalisation sol
 in a single longest-first stream over one executor (``schedule``); each experiment's records
 are cached as JSON chunks under ``<out>/cache`` (keyed by every setting), so an interrupted
 reproduction resumes where it stopped; the generalisation results are cached the same way.
-``dry_run`` lists the work and its estimated time instead of doing it. ``--ablations`` adds
-runs of further methods on the same users (regret on MH samples, the paper-literal regret form,
-random queries) and a table and figure of them. Figures are PNG (``figures``), numbers go to
-``results.json`` and the comparison with the paper to ``report.md`` (``report``).
+``dry_run`` lists the work and its estimated time instead of doing it. Figures are PNG
+(``figures``), numbers go to ``results.json`` and the comparison with the paper to
+``report.md`` (``report``). ``--ablations`` adds runs of further methods on the same users
+(regret on MH samples, the paper-literal regret form, random queries), written to their own
+``ablations.json`` and ``ablations.md`` (with the learner study's tables) and figure, so that
+``results.json`` and ``report.md`` are the same with or without them.
 """
 
 from __future__ import annotations
@@ -34,12 +36,12 @@ from pref_learning_ros.experiments.reproduce.figures import (figure2, plot_ablat
                                                              plot_generalisation, plot_learning)
 from pref_learning_ros.experiments.reproduce.generalisation import (generalisation_learned,
                                                                     generalisation_pairs)
-from pref_learning_ros.experiments.reproduce.report import write_report
+from pref_learning_ros.experiments.reproduce.report import write_ablation_report, write_report
 from pref_learning_ros.experiments.reproduce.schedule import (gen_parts, plan_table, plan_work,
                                                               run_work, Work)
 from pref_learning_ros.experiments.simulation import summarise
 
-__all__ = ['plan', 'reproduce', 'run_environment']
+__all__ = ['ablation_environment', 'plan', 'reproduce', 'run_environment']
 
 Bar = Callable[[int, str], tuple[Optional[Callable], Callable]]    # (total, label) -> bar
 Records = list[dict[str, Any]]
@@ -67,22 +69,27 @@ def _generalise(env: str, scen: Scenario, runs: dict[str, Records], rc: ReproCon
     return {'generalisation': gen['result'], 'generalisation_learned': learned}, gen['seconds']
 
 
-def _ablate(env: str, res: dict[str, Any], runs: dict[str, Records], work: Work,
-            out: FsPath) -> None:
-    """Add every ablation's curves, CPU seconds and figure to ``res`` (same users)."""
-    res['ablations'] = {}
-    res['ablation_seconds'] = {}
+def ablation_environment(env: str, res: dict[str, Any], work: Work, out: FsPath
+                         ) -> dict[str, Any]:
+    """
+    Return one environment's part of ``ablations.json``: curves, CPU seconds and figure.
+
+    Every ablation runs on the same users as the paper's two methods (``res``, that
+    environment's part of ``results.json``); its p-values are against the Regret runs.
+    """
+    regret = work.experiment(env, 'regret').ordered()
     curves = {m: res['summary'][m] for m in METHODS}
+    summary, seconds = {}, {}
     for label in ABLATIONS:
         recs = work.experiment(env, label).ordered()
-        res['ablation_seconds'][label] = _cpu(recs)
-        res['ablations'][label] = ablation_summary(recs, runs['regret'], work.rc.iterations)
-        curves[label] = res['ablations'][label]
-    res['figures'].append(plot_ablations(env, curves, out))
+        seconds[label] = _cpu(recs)
+        summary[label] = curves[label] = ablation_summary(recs, regret, work.rc.iterations)
+    return {'ablations': summary, 'seconds': seconds,
+            'figure': plot_ablations(env, curves, out)}
 
 
-def run_environment(env: str, scen: Scenario, work: Work, out: FsPath, jobs: int,
-                    ablations: bool = False) -> dict[str, Any]:
+def run_environment(env: str, scen: Scenario, work: Work, out: FsPath, jobs: int
+                    ) -> dict[str, Any]:
     """Return one environment's part of ``results.json`` from its computed ``work``."""
     rc = work.rc
     runs = {m: work.experiment(env, m).ordered() for m in METHODS}
@@ -106,8 +113,6 @@ def run_environment(env: str, scen: Scenario, work: Work, out: FsPath, jobs: int
         res['figures'].insert(0, res['figure2']['figure'])
     res['regret_median_zero_by'] = median_zero_by(summary['regret']['path_error']['median'])
     res['entropy_median_zero_by'] = median_zero_by(summary['entropy']['path_error']['median'])
-    if ablations:
-        _ablate(env, res, runs, work, out)
     return res
 
 
@@ -145,8 +150,9 @@ def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
     Dask at ``scheduler`` (``'local'`` for a ``LocalCluster`` of ``jobs`` workers), else on
     ``jobs`` local processes. ``wall``, if given, receives each experiment's wall seconds
     from the start of the work stream to its last task (0 if read back from the cache).
-    ``study``: the learner study's ``results.json``, whose tables the report adds when
-    ``ablations`` is set.
+    ``ablations``: also run the ablations and write ``ablations.json`` and ``ablations.md``
+    (the returned dict then has them under ``'ablations'``); ``study``: the learner study's
+    ``results.json``, whose tables ``ablations.md`` adds.
 
     Examples
     --------
@@ -177,9 +183,17 @@ def reproduce(out: FsPath, quick: bool = False, jobs: int = 1,
         own.close()
     if wall is not None:
         wall.update(times)
-    results = {'config': asdict(rc), 'quick': quick, 'environments': {}}
+    head = {'config': asdict(rc), 'quick': quick}
+    results = {**head, 'environments': {}}
     for env, scen in scenarios.items():
-        results['environments'][env] = run_environment(env, scen, work, out, jobs, ablations)
+        results['environments'][env] = run_environment(env, scen, work, out, jobs)
     (out / 'results.json').write_text(json.dumps(results, indent=1, sort_keys=True))
-    write_report(results, rc, out, study if ablations else None)
+    write_report(results, rc, out)
+    if ablations:
+        abl = {**head, 'environments': {
+            env: ablation_environment(env, results['environments'][env], work, out)
+            for env in scenarios}}
+        (out / 'ablations.json').write_text(json.dumps(abl, indent=1, sort_keys=True))
+        write_ablation_report(results, abl, rc, out, study)
+        results = {**results, 'ablations': abl}
     return results
