@@ -12,6 +12,7 @@ M = 100 kept samples), and a fixed pool of query pairs scored in chunks so memor
 Pairs are given as difference rows ``ψ = s·(φ_A − φ_B)`` in the utility convention, so that
 ``P(A) = σ(w·ψ)`` for costs and rewards alike. The sample-regret ablation keeps this posterior
 and replaces only the acquisition: the paper's eq. 13 evaluated on the samples instead of Ω.
+The information-gain kernels live in ``core.information_gain`` (imported here as before).
 """
 
 from __future__ import annotations
@@ -22,108 +23,13 @@ from typing import Optional
 
 import numpy as np
 from pref_learning_ros.core.bank import regret, REGRET_FORMS
-from pref_learning_ros.core.blas_threads import single_thread
+from pref_learning_ros.core.information_gain import (best_information_gain,  # noqa: F401
+                                                     information_gain)
 from pref_learning_ros.core.learning import Answer, answer_for, NoQueryError, Query
 from pref_learning_ros.core.mh import _log_sigmoid, log_likelihood, mh_samples, MHSettings
 from pref_learning_ros.core.model import Sense, utility
 
-LN2 = float(np.log(2.0))
 SAMPLE_ACQUISITIONS = ('entropy', 'volume', 'regret')
-
-
-def information_gain(psi_pool: np.ndarray, samples: np.ndarray, chunk: int = 1024,
-                     dtype=np.float64) -> np.ndarray:
-    """
-    Score each pool pair by its expected information gain (bits) under the M posterior samples.
-
-    ``IG(q) = (1/M) Σ_m Σ_o p_o^{qm} log2(p_o^{qm} / p̄_o^q)`` with ``p_A = σ(w_m·ψ_q)`` and
-    ``p̄_o^q = (1/M) Σ_m p_o^{qm}``. It is evaluated as the equal ``H(p̄) − (1/M) Σ_m H(p_m)``.
-    ``H(σ(z))`` is even in ``z``, so with ``e = exp(−|z|)`` and ``q = e/(1 + e) = σ(−|z|)``:
-    ``H = log(1 + e) + q·|z|`` and ``p_A = ½ + sign(z)·(½ − q)``: one exp, one log and one
-    division per entry (numpy's SIMD kernels; ``log1p`` is not vectorised and costs 10× more),
-    no ``0·log 0``, no overflow. ``chunk`` rows are scored at a time in reused buffers that stay
-    in the L2 cache, with OpenBLAS on one thread (its second thread only spins on these thin
-    products, see ``blas_threads``).
-    """
-    dtype = np.dtype(dtype)
-    w_t = np.ascontiguousarray(np.asarray(samples, dtype=dtype).T)      # (d, M)
-    n, m = psi_pool.shape[0], w_t.shape[1]
-    out = np.empty(n)
-    bufs = [np.empty((min(chunk, n), m), dtype) for _ in range(4)]
-    ones = np.ones(m, dtype)
-    with single_thread():
-        for lo in range(0, n, chunk):
-            hi = min(lo + chunk, n)
-            rows = np.asarray(psi_pool[lo:hi], dtype=dtype)
-            h_sum, dp_sum = _entropy_sums(rows, w_t, ones, *(b[:hi - lo] for b in bufs))
-            m1 = 0.5 + dp_sum / m                                       # p̄_A
-            m2 = 1.0 - m1
-            with np.errstate(divide='ignore', invalid='ignore'):
-                h_mean = -(np.where(m1 > 0, m1 * np.log(m1), 0.0)
-                           + np.where(m2 > 0, m2 * np.log(m2), 0.0))
-            out[lo:hi] = (h_mean - h_sum / m) / LN2
-    return out
-
-
-_SIGN_BIT = {np.dtype(np.float32): (np.int32, np.int32(-2 ** 31)),
-             np.dtype(np.float64): (np.int64, np.int64(-2 ** 63))}
-
-
-def _entropy_sums(rows: np.ndarray, w_t: np.ndarray, ones: np.ndarray, z: np.ndarray,
-                  na: np.ndarray, e: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Return ``Σ_m H(p_m)`` and ``Σ_m (p_A − ½)`` of each row, in float64.
-
-    ``z``, ``na``, ``e``, ``s`` are (c, M) work buffers of the working dtype, overwritten in
-    place (no allocation per chunk); ``−|z|`` and ``sign(z)`` are sign-bit operations.
-    """
-    ity, sign = _SIGN_BIT[z.dtype]
-    np.matmul(rows, w_t, out=z)                                      # z = w_m·ψ
-    np.bitwise_or(z.view(ity), sign, out=na.view(ity))               # −|z|
-    np.exp(na, out=e)                                                # e = exp(−|z|)
-    np.add(e, 1.0, out=s)
-    np.divide(e, s, out=e)                                           # q = σ(−|z|)
-    np.log(s, out=s)                                                 # log(1 + e)
-    h_sum = s @ ones - np.einsum('ij,ij->i', e, na)                  # Σ log(1 + e) + q|z|
-    np.subtract(0.5, e, out=e)                                       # ½ − q …
-    np.bitwise_and(z.view(ity), sign, out=na.view(ity))
-    np.bitwise_xor(e.view(ity), na.view(ity), out=e.view(ity))       # … signed by z: p_A − ½
-    return h_sum.astype(float), (e @ ones).astype(float)
-
-
-def best_information_gain(psi_pool: np.ndarray, samples: np.ndarray, refine: int = 256
-                          ) -> tuple[int, float]:
-    """
-    Return the pool index with the highest information gain, and that gain (bits).
-
-    The whole pool is scored in float32 (4× faster than float64, where exp and log are
-    SIMD-vectorised); the ``refine`` best are re-scored in float64 and the best of those is
-    returned, ties to the lowest index. The float32 error (about 1e-6 bits) is far below the
-    gap between the refined candidates and the rest. The re-scoring keeps the earlier
-    (log-sigmoid) float64 arithmetic, which is cheap on ``refine`` rows: pairs whose gains tie
-    exactly in theory (``ψ`` and ``−ψ`` both in the pool) are then told apart by the same
-    rounding as before, so the same pair is chosen and recorded results stay byte-identical.
-    """
-    rough = information_gain(psi_pool, samples, dtype=np.float32)
-    k = min(refine, rough.size)
-    top = np.sort(np.argpartition(-rough, k - 1)[:k])
-    exact = _information_gain_log_sigmoid(psi_pool[top], samples)
-    best = int(np.argmax(exact))
-    return int(top[best]), float(exact[best])
-
-
-def _information_gain_log_sigmoid(psi: np.ndarray, samples: np.ndarray) -> np.ndarray:
-    """Information gain (bits) of a few rows in float64, by ``log σ`` (the earlier kernel)."""
-    z = np.asarray(psi, dtype=float) @ np.asarray(samples, dtype=float).T      # (c, M)
-    lp1 = _log_sigmoid(z)
-    p1 = np.exp(lp1)
-    neg_h = (lp1 - z + p1 * z).mean(axis=1)                       # −mean_m H(p_m)
-    m1 = p1.mean(axis=1)
-    m2 = 1.0 - m1
-    with np.errstate(divide='ignore', invalid='ignore'):
-        h_mean = -(np.where(m1 > 0, m1 * np.log(m1), 0.0)
-                   + np.where(m2 > 0, m2 * np.log(m2), 0.0))
-    return (h_mean + neg_h) / LN2
 
 
 def volume_removal(psi_pool: np.ndarray, samples: np.ndarray, chunk: int = 20_000
