@@ -103,39 +103,55 @@ _DECAY, _GAIN = _speed_matrix()
 
 @dataclass
 class Rollout:
-    """A simulated batch: arrays over (N, 51) time indices 0..50 (index 0 = initial state)."""
+    """
+    A simulated batch: arrays over (N, 51) time indices 0..50 (index 0 = initial state).
+
+    ``dv`` (dt times the speed at steps 0..49) and the cosine and sine of the heading (N, 51)
+    are the rollout's intermediates, kept for the features and the reverse mode.
+    """
 
     x: np.ndarray
     y: np.ndarray
     th: np.ndarray
     v: np.ndarray
     steer: np.ndarray            # (N, 50) steer applied at step k
+    dv: np.ndarray
+    cos: np.ndarray
+    sin: np.ndarray
 
     def recorded(self) -> np.ndarray:
         """Post-step states t = 1..50 as (N, 50, 4): x, y, heading, speed."""
         return np.stack([self.x[:, 1:], self.y[:, 1:], self.th[:, 1:], self.v[:, 1:]], axis=-1)
 
 
+_ADD = np.add
+_V0_DECAY: dict[float, np.ndarray] = {}
+
+
 def rollout(controls: np.ndarray, x0: Sequence[float] = ROBOT_X0) -> Rollout:
     """Simulate a batch of validated (N, 10) control vectors in closed form."""
     n = controls.shape[0]
     x0_, y0_, th0, v0 = (float(a) for a in x0)
+    v0_decay = _V0_DECAY.get(v0)
+    if v0_decay is None:
+        v0_decay = _V0_DECAY.setdefault(v0, v0 * _DECAY[None, :])
     steer = np.repeat(controls[:, 0::2], BLOCK_STEPS, axis=1)          # (N, 50)
-    v = v0 * _DECAY[None, :] + _small_matmul(controls[:, 1::2], _GAIN)  # (N, 51)
+    v = v0_decay + _small_matmul(controls[:, 1::2], _GAIN)             # (N, 51)
     dv = DT * v[:, :STEPS]
     th = np.empty((n, STEPS + 1))
     th[:, 0] = th0
-    np.cumsum(dv * steer, axis=1, out=th[:, 1:])
+    _ADD.accumulate(dv * steer, axis=1, out=th[:, 1:])                 # np.cumsum, unwrapped
     th[:, 1:] += th0
+    cos, sin = np.cos(th), np.sin(th)
     x = np.empty_like(th)
     y = np.empty_like(th)
     x[:, 0] = x0_
     y[:, 0] = y0_
-    np.cumsum(dv * np.cos(th[:, :STEPS]), axis=1, out=x[:, 1:])
-    np.cumsum(dv * np.sin(th[:, :STEPS]), axis=1, out=y[:, 1:])
+    _ADD.accumulate(dv * cos[:, :STEPS], axis=1, out=x[:, 1:])
+    _ADD.accumulate(dv * sin[:, :STEPS], axis=1, out=y[:, 1:])
     x[:, 1:] += x0_
     y[:, 1:] += y0_
-    return Rollout(x, y, th, v, steer)
+    return Rollout(x, y, th, v, steer, dv, cos, sin)
 
 
 def _small_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -145,7 +161,7 @@ def _small_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _revcumsum(a: np.ndarray) -> np.ndarray:
     """Reverse cumulative sum along time: index k holds the sum over steps ≥ k."""
-    return np.cumsum(a[:, ::-1], axis=1)[:, ::-1]
+    return _ADD.accumulate(a[:, ::-1], axis=1)[:, ::-1]
 
 
 def backprop(ro: Rollout, gx: np.ndarray, gy: np.ndarray, gth: np.ndarray, gv: np.ndarray
@@ -159,21 +175,20 @@ def backprop(ro: Rollout, gx: np.ndarray, gy: np.ndarray, gth: np.ndarray, gv: n
     ``ū0_k = dt v_k CΘ̂_k``; the speed is linear in the accelerations.
     """
     n = gx.shape[0]
-    v = ro.v[:, :STEPS]
-    th = ro.th[:, :STEPS]
+    dv = ro.dv                              # dt v_k, as the rollout computed it
     cx = _revcumsum(gx)                     # index k: Σ_{t ≥ k+1} over recorded t
     cy = _revcumsum(gy)
-    cos, sin = np.cos(th), np.sin(th)
-    g_th = DT * v * (cy * cos - cx * sin)   # through x, y of later steps, at pre-step k
+    cos, sin = ro.cos[:, :STEPS], ro.sin[:, :STEPS]
+    g_th = dv * (cy * cos - cx * sin)       # through x, y of later steps, at pre-step k
     th_hat = gth.copy()
     th_hat[:, :-1] += g_th[:, 1:]
     cth = _revcumsum(th_hat)
     vbar = np.zeros((n, STEPS + 1))
     vbar[:, 1:] = gv
     vbar[:, :STEPS] += DT * (cx * cos + cy * sin + cth * ro.steer)
-    steer_bar = DT * v * cth
+    steer_bar = dv * cth
     grad = np.empty((n, N_CONTROLS))
-    grad[:, 0::2] = steer_bar.reshape(n, N_BLOCKS, BLOCK_STEPS).sum(axis=2)
+    grad[:, 0::2] = _ADD.reduce(steer_bar.reshape(n, N_BLOCKS, BLOCK_STEPS), axis=2)
     grad[:, 1::2] = _small_matmul(vbar, _GAIN.T)
     return grad
 

@@ -25,7 +25,7 @@ from pref_learning_ros.cache import load_arrays
 from pref_learning_ros.core.blas_threads import single_thread
 from pref_learning_ros.core.model import check_weights, Path, Sense
 from pref_learning_ros.environments.driver.simulator import (check_controls, DriverEnv, DT,
-                                                             N_CONTROLS, STEPS)
+                                                             N_CONTROLS, rollout, STEPS)
 from scipy.optimize import minimize
 
 
@@ -234,28 +234,49 @@ class DriverPlanner:
     def _screen(self, w: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Projected Adam ascent on a batch of starts; returns the end points and rewards."""
         env = self.env
+        x = np.array(x, dtype=float)          # updated in place below
         m = np.zeros_like(x)
         v = np.zeros_like(x)
+        t1 = np.empty_like(x)
+        t2 = np.empty_like(x)
         b1, b2 = 0.9, 0.999
         n = self.screen_iters
         for k in range(1, n + 1):
-            _, g = env._reward_and_grad(x, w)
-            m = b1 * m + (1.0 - b1) * g
-            v = b2 * v + (1.0 - b2) * g * g
+            g = env._grad(x, w)
+            # x = clip(x + lr (m / (1 - b1^k)) / (sqrt(v / (1 - b2^k)) + 1e-8), -1, 1) with
+            # m = b1 m + (1 - b1) g, v = b2 v + (1 - b2) g g: the same operations, in place
+            _add(_mul(m, b1, out=m), _mul(g, 1.0 - b1, out=t1), out=m)
+            _add(_mul(v, b2, out=v), _mul(_mul(g, 1.0 - b2, out=t1), g, out=t1), out=v)
             lr = self.step * (1.0 - k / (n + 1.0))
-            x = np.clip(x + lr * (m / (1.0 - b1 ** k)) / (np.sqrt(v / (1.0 - b2 ** k)) + 1e-8),
-                        -1.0, 1.0)
-        return x, env.features(x) @ w
+            _add(_sqrt(_div(v, 1.0 - b2 ** k, out=t2), out=t2), 1e-8, out=t2)
+            _div(_mul(_div(m, 1.0 - b1 ** k, out=t1), lr, out=t1), t2, out=t1)
+            _clip_unit(_add(x, t1, out=x))
+        return x, env._features(rollout(x, env.robot_x0))[0] @ w
 
     def _lbfgs(self, w: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, float]:
         env = self.env
+        last: list = [None, None]              # the last point evaluated and its features
 
         def fun(c: np.ndarray) -> tuple[float, np.ndarray]:
-            r, g = env._reward_and_grad(np.clip(c, -1.0, 1.0)[None, :], w)
+            cc = _clip_unit(np.array(c, dtype=float).reshape(1, N_CONTROLS))
+            r, g, phi = env._reward_grad_features(cc, w)
+            last[:] = cc, phi
             return -float(r[0]), -g[0]
 
         res = minimize(fun, np.asarray(start, dtype=float), jac=True, method='L-BFGS-B',
                        bounds=[(-1.0, 1.0)] * N_CONTROLS,
                        options=self.options)
         c = np.clip(res.x, -1.0, 1.0)
-        return c, float(env.features(c) @ w)
+        if last[0] is not None and last[0].tobytes() == c.tobytes():
+            phi = last[1][0]                   # the features of c, as computed for the solve
+        else:
+            phi = env.features(c)
+        return c, float(phi @ w)
+
+
+_add, _mul, _div, _sqrt = np.add, np.multiply, np.divide, np.sqrt
+
+
+def _clip_unit(x: np.ndarray) -> np.ndarray:
+    """Clip ``x`` to [−1, 1] in place (the values of ``np.clip(x, -1.0, 1.0)``)."""
+    return np.minimum(np.maximum(x, -1.0, out=x), 1.0, out=x)

@@ -99,10 +99,24 @@ class DriverEnv:
     def _reward_and_grad(self, c: np.ndarray, weights: np.ndarray
                          ) -> tuple[np.ndarray, np.ndarray]:
         """``reward_and_grad`` for controls already checked (the optimiser's inner loop)."""
-        w = np.broadcast_to(np.asarray(weights, dtype=float), (c.shape[0], self.dim))
+        return self._reward_grad_features(c, weights)[:2]
+
+    def _reward_grad_features(self, c: np.ndarray, weights: np.ndarray
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``_reward_and_grad`` and the features (N, d) the reward was summed from."""
+        w = np.asarray(weights, dtype=float)
+        # one weight vector: every feature's coefficient is one float, not an (N, 1) column;
+        # einsum broadcasts a (1, d) row as broadcast_to does (stride 0)
+        wn = w[None, :] if w.ndim == 1 else np.broadcast_to(w, (c.shape[0], self.dim))
         ro = rollout(c, self.robot_x0)
-        phi, adj = self._features(ro, coef=w)
-        return np.einsum('nd,nd->n', phi, w), backprop(ro, *adj)
+        phi, adj = self._features(ro, coef=w if w.ndim == 1 else wn)
+        return np.einsum('nd,nd->n', phi, wn), backprop(ro, *adj), phi
+
+    def _grad(self, c: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Return the gradient of ``_reward_and_grad`` alone, for one (d,) weight vector."""
+        ro = rollout(c, self.robot_x0)
+        return backprop(ro, *features_and_adjoints(self.feature_names, self.scale, ro,
+                                                   self.human, w, values=False)[1])
 
     def jacobian(self, controls: np.ndarray) -> np.ndarray:
         """``∂φ/∂controls`` for a batch, (N, d, 10)."""
