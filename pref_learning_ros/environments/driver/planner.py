@@ -24,9 +24,9 @@ import numpy as np
 from pref_learning_ros.cache import load_arrays
 from pref_learning_ros.core.blas_threads import single_thread
 from pref_learning_ros.core.model import check_weights, Path, Sense
+from pref_learning_ros.environments.driver import search
 from pref_learning_ros.environments.driver.simulator import (check_controls, DriverEnv, DT,
-                                                             N_CONTROLS, rollout, STEPS)
-from scipy.optimize import minimize
+                                                             N_CONTROLS, STEPS)
 
 
 @dataclass(frozen=True)
@@ -143,6 +143,9 @@ class DriverPlanner:
        ``scipy.optimize.minimize(method='L-BFGS-B', jac=True)`` within the bounds.
 
     The best polished result is then compared against the whole pool (the look-up step).
+    ``optimal_controls_many`` runs both stages for several weights together (one batch for the
+    screening of all their starts, the L-BFGS-B problems in lock step, ``search``), each weight
+    getting bit for bit its ``optimal_controls`` answer.
     """
 
     sense = Sense.REWARD
@@ -185,23 +188,45 @@ class DriverPlanner:
         w = check_weights(weights, self.dim)
         if w.ndim != 1:
             raise ValueError('optimal_controls takes one weight vector; use optimal_paths')
-        rng = weight_seed(self.seed, w)
-        x0 = [rng.uniform(-1.0, 1.0, (self.starts, N_CONTROLS))]
-        pool_val = -np.inf
-        if self.pool is not None:
-            idx, val = self.pool.top(w, max(self.pool_starts, 1))
-            pool_val = float(val[0])
-            x0.insert(0, self.pool.controls[idx[:self.pool_starts]])
-        best_c, best_r = None, -np.inf
+        return self._solve(w[None, :])[0]
+
+    def optimal_controls_many(self, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Return ``optimal_controls`` of each row of ``weights`` (K, d): controls (K, 10), (K,).
+
+        The weights are searched together (one batched simulation per screening step and per
+        round of L-BFGS-B, see ``search``), which is cheaper than one at a time and gives each
+        weight bit for bit the answer it gets alone.
+        """
+        best = self._solve(np.atleast_2d(check_weights(weights, self.dim)))
+        if any(c is None for c, _ in best):
+            raise ValueError('no finite reward for some weight (NaN objective?)')
+        return np.array([c for c, _ in best]), np.array([r for _, r in best])
+
+    def _solve(self, w: np.ndarray) -> list[tuple[Optional[np.ndarray], float]]:
+        """Return the best controls (None if none has a reward > −∞) and reward per row."""
+        starts, pool_best = [], []
+        for row in w:
+            rng = weight_seed(self.seed, row)
+            x0 = [rng.uniform(-1.0, 1.0, (self.starts, N_CONTROLS))]
+            if self.pool is not None:
+                idx, val = self.pool.top(row, max(self.pool_starts, 1))
+                pool_best.append((int(idx[0]), float(val[0])))
+                x0.insert(0, self.pool.controls[idx[:self.pool_starts]])
+            starts.append(np.vstack(x0))
         with single_thread():
-            cand, r = self._screen(w, np.vstack(x0))
-            for k in np.argsort(-r, kind='stable')[:self.polish]:
-                c, rk = self._lbfgs(w, cand[k])
-                if rk > best_r:
-                    best_c, best_r = c, rk
-        if self.pool is not None and pool_val > best_r:       # the look-up table step
-            best_c, best_r = self.pool.controls[idx[0]].copy(), pool_val
-        return best_c, best_r
+            screened = search.screen(self.env, w, starts, self.screen_iters, self.step)
+            jobs = [(j, cand[k]) for j, (cand, r) in enumerate(screened)
+                    for k in np.argsort(-r, kind='stable')[:self.polish]]
+            polished = search.polish(self.env, w, jobs, self.options)
+        best: list = [(None, -np.inf)] * w.shape[0]
+        for (j, _), (c, rk) in zip(jobs, polished):     # the first best, in screening order
+            if rk > best[j][1]:
+                best[j] = c, rk
+        for j, (i0, pool_val) in enumerate(pool_best):  # the look-up table step
+            if pool_val > best[j][1]:
+                best[j] = self.pool.controls[i0].copy(), pool_val
+        return best
 
     def optimal_path(self, weights: np.ndarray) -> DriverPath:
         """Return the reward-maximising trajectory for one weight vector."""
@@ -210,7 +235,7 @@ class DriverPlanner:
     def optimal_paths(self, weights: np.ndarray) -> list[DriverPath]:
         """Return one optimal trajectory per row of ``weights``."""
         w = np.atleast_2d(check_weights(weights, self.dim))
-        return [self.optimal_path(row) for row in w]
+        return [self.path_of(c) for c in self.optimal_controls_many(w)[0]]
 
     def path_of(self, controls: Sequence[float] | np.ndarray) -> DriverPath:
         """Return the trajectory (poses, times, features, human track) of one control vector."""
@@ -228,55 +253,3 @@ class DriverPlanner:
         return [DriverPath(poses=states[k, :, :3], features=feats[k], times=self.times,
                            controls=c[k], human_poses=self.human_poses)
                 for k in range(c.shape[0])]
-
-    # -- internals ------------------------------------------------------------------------
-
-    def _screen(self, w: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Projected Adam ascent on a batch of starts; returns the end points and rewards."""
-        env = self.env
-        x = np.array(x, dtype=float)          # updated in place below
-        m = np.zeros_like(x)
-        v = np.zeros_like(x)
-        t1 = np.empty_like(x)
-        t2 = np.empty_like(x)
-        b1, b2 = 0.9, 0.999
-        n = self.screen_iters
-        for k in range(1, n + 1):
-            g = env._grad(x, w)
-            # x = clip(x + lr (m / (1 - b1^k)) / (sqrt(v / (1 - b2^k)) + 1e-8), -1, 1) with
-            # m = b1 m + (1 - b1) g, v = b2 v + (1 - b2) g g: the same operations, in place
-            _add(_mul(m, b1, out=m), _mul(g, 1.0 - b1, out=t1), out=m)
-            _add(_mul(v, b2, out=v), _mul(_mul(g, 1.0 - b2, out=t1), g, out=t1), out=v)
-            lr = self.step * (1.0 - k / (n + 1.0))
-            _add(_sqrt(_div(v, 1.0 - b2 ** k, out=t2), out=t2), 1e-8, out=t2)
-            _div(_mul(_div(m, 1.0 - b1 ** k, out=t1), lr, out=t1), t2, out=t1)
-            _clip_unit(_add(x, t1, out=x))
-        return x, env._features(rollout(x, env.robot_x0))[0] @ w
-
-    def _lbfgs(self, w: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, float]:
-        env = self.env
-        last: list = [None, None]              # the last point evaluated and its features
-
-        def fun(c: np.ndarray) -> tuple[float, np.ndarray]:
-            cc = _clip_unit(np.array(c, dtype=float).reshape(1, N_CONTROLS))
-            r, g, phi = env._reward_grad_features(cc, w)
-            last[:] = cc, phi
-            return -float(r[0]), -g[0]
-
-        res = minimize(fun, np.asarray(start, dtype=float), jac=True, method='L-BFGS-B',
-                       bounds=[(-1.0, 1.0)] * N_CONTROLS,
-                       options=self.options)
-        c = np.clip(res.x, -1.0, 1.0)
-        if last[0] is not None and last[0].tobytes() == c.tobytes():
-            phi = last[1][0]                   # the features of c, as computed for the solve
-        else:
-            phi = env.features(c)
-        return c, float(phi @ w)
-
-
-_add, _mul, _div, _sqrt = np.add, np.multiply, np.divide, np.sqrt
-
-
-def _clip_unit(x: np.ndarray) -> np.ndarray:
-    """Clip ``x`` to [−1, 1] in place (the values of ``np.clip(x, -1.0, 1.0)``)."""
-    return np.minimum(np.maximum(x, -1.0, out=x), 1.0, out=x)

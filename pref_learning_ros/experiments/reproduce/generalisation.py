@@ -140,7 +140,7 @@ def solve_block(case: str, weights: np.ndarray) -> np.ndarray:
         from pref_learning_ros.environments.driver.planner import DriverPlanner
         sc = load_scenario(case)
         planner = _GEN_PLANNERS[case] = DriverPlanner(sc.env, sc.pool(), **GEN_PLANNER)
-    return np.array([planner.optimal_controls(w)[0] for w in np.atleast_2d(weights)])
+    return planner.optimal_controls_many(np.atleast_2d(weights))[0]   # together: cheaper
 
 
 _GEN_PLANNERS: dict[str, Any] = {}
