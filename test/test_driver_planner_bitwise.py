@@ -67,3 +67,12 @@ def test_reward_and_gradient_are_bitwise_the_previous_ones(env_name):
                                         weights[k:k + 1])
             assert r.tobytes() == r0[k:k + 1].tobytes() and g.tobytes() == g0[k:k + 1].tobytes()
     assert previous_planner.features(env, c).tobytes() == env.features(c).tobytes()
+
+
+def test_bank_solves_in_blocks_give_the_one_weight_answers():
+    from pref_learning_ros.environments.driver.bank import solve_all
+    planner = _planner('driver', GEN_PLANNER)
+    w = WeightSpace(planner.dim, 'sphere').sample(np.random.default_rng(9), 13)   # 10 + 3
+    controls, rewards = solve_all(planner, w)
+    one = [planner.optimal_controls(row) for row in w]
+    assert all(_same((c, r), o) for c, r, o in zip(controls, rewards, one))

@@ -26,7 +26,8 @@ from pref_learning_ros.cache import cache_dir, cached_arrays, content_key
 from pref_learning_ros.core.blas_threads import single_threaded_children
 from pref_learning_ros.core.model import WeightSpace
 from pref_learning_ros.environments.driver.planner import DriverPlanner, Pool
-from pref_learning_ros.environments.driver.simulator import DriverEnv, random_controls
+from pref_learning_ros.environments.driver.simulator import (DriverEnv, N_CONTROLS,
+                                                             random_controls)
 
 # Bump whenever the simulator, the features or the optimiser change what a file would hold.
 CODE_VERSION = 'driver-bank-1'
@@ -74,8 +75,11 @@ def _init_worker(planner: DriverPlanner) -> None:
     _WORKER['planner'] = planner
 
 
-def _solve(w: np.ndarray) -> tuple[np.ndarray, float]:
-    return _WORKER['planner'].optimal_controls(w)
+def _solve(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return _WORKER['planner'].optimal_controls_many(w)
+
+
+SOLVE_BLOCK = 10      # weights searched together (``optimal_controls_many``: the same answers)
 
 
 def solve_all(planner: DriverPlanner, weights: np.ndarray, jobs: int = 1,
@@ -89,9 +93,10 @@ def solve_all(planner: DriverPlanner, weights: np.ndarray, jobs: int = 1,
     weights = np.atleast_2d(weights)
     n = weights.shape[0]
     bar = _bar(n, desc) if progress else None
-    out: list[tuple[np.ndarray, float]] = []
+    blocks = [weights[lo:lo + SOLVE_BLOCK] for lo in range(0, n, SOLVE_BLOCK)]
+    out: list[tuple[np.ndarray, np.ndarray]] = []
     try:
-        if jobs > 1 and n > 1:
+        if jobs > 1 and len(blocks) > 1:
             import multiprocessing as mp
             # spawned workers, one BLAS thread each: idle BLAS threads would spin and steal
             # the other worker's core (a cached pool travels as a file reference)
@@ -99,19 +104,21 @@ def solve_all(planner: DriverPlanner, weights: np.ndarray, jobs: int = 1,
                 pool = mp.get_context('spawn').Pool(jobs, initializer=_init_worker,
                                                     initargs=(planner,))
             with pool:
-                for res in pool.imap(_solve, list(weights), chunksize=2):
+                for res in pool.imap(_solve, blocks):
                     out.append(res)
                     if bar:
-                        bar.update(1)
+                        bar.update(res[0].shape[0])
         else:
-            for w in weights:
-                out.append(planner.optimal_controls(w))
+            for ws in blocks:
+                out.append(planner.optimal_controls_many(ws))
                 if bar:
-                    bar.update(1)
+                    bar.update(ws.shape[0])
     finally:
         if bar:
             bar.close()
-    return np.array([c for c, _ in out]), np.array([r for _, r in out])
+    if not out:
+        return np.empty((0, N_CONTROLS)), np.empty(0)
+    return np.concatenate([c for c, _ in out]), np.concatenate([r for _, r in out])
 
 
 def _bar(total: int, desc: str):

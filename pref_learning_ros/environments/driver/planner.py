@@ -201,10 +201,13 @@ class DriverPlanner:
         best = self._solve(np.atleast_2d(check_weights(weights, self.dim)))
         if any(c is None for c, _ in best):
             raise ValueError('no finite reward for some weight (NaN objective?)')
-        return np.array([c for c, _ in best]), np.array([r for _, r in best])
+        return (np.array([c for c, _ in best]).reshape(-1, N_CONTROLS),
+                np.array([r for _, r in best], dtype=float))
 
     def _solve(self, w: np.ndarray) -> list[tuple[Optional[np.ndarray], float]]:
         """Return the best controls (None if none has a reward > −∞) and reward per row."""
+        if w.shape[0] == 0:
+            return []
         starts, pool_best = [], []
         for row in w:
             rng = weight_seed(self.seed, row)
