@@ -13,9 +13,9 @@ Driver benchmarks (issue 4 targets): batch simulation, one optimal path, a 1,000
    (target <= 5 min on 2 cores); the look-up pool is loaded from the normal cache;
 4. the planner beside the previous release's objective and search (8c3b07f, frozen in
    ``test/previous_planner.py``) on the generalisation experiment's weights, CPU time per solve,
-   old and new interleaved: with ``GEN_PLANNER`` (the new one given blocks of ``GEN_BLOCK``
-   weights, as ``solve_block`` does, and one weight at a time) and with the scenario's default
-   settings (one weight at a time, as the simulation runs ask); every answer is compared too.
+   old and new interleaved, with ``GEN_PLANNER`` and with the scenario's default settings; the
+   new planner given blocks of ``GEN_BLOCK`` weights (as ``solve_block`` and the bank builder
+   do) and one weight at a time (as the simulation runs ask); every answer is compared too.
 """
 
 from __future__ import annotations
@@ -93,15 +93,13 @@ def bench_planner(scenario: str, n_weights: int, gen: bool) -> dict[str, list[fl
     users, est, _, _ = driver_generalisation_plan(scen, ReproConfig())
     w = np.concatenate([users, est])[:n_weights]
     planner = DriverPlanner(scen.env, scen.pool(), **GEN_PLANNER) if gen else scen.planner()
-    block = GEN_BLOCK if gen else 1
     times: dict[str, list[float]] = {'old': [], 'new': [], 'new one at a time': []}
     mismatches = 0
-    for b, lo in enumerate(range(0, w.shape[0], block)):
-        ws = w[lo:lo + block]
+    for b, lo in enumerate(range(0, w.shape[0], GEN_BLOCK)):
+        ws = w[lo:lo + GEN_BLOCK]
         runs = {'old': lambda: [previous_planner.optimal_controls(planner, row) for row in ws],
-                'new': lambda: list(zip(*planner.optimal_controls_many(ws)))}
-        if gen:
-            runs['new one at a time'] = lambda: [planner.optimal_controls(row) for row in ws]
+                'new': lambda: list(zip(*planner.optimal_controls_many(ws))),
+                'new one at a time': lambda: [planner.optimal_controls(row) for row in ws]}
         names = list(runs) if b % 2 == 0 else list(runs)[::-1]
         got = {}
         for name in names:
@@ -116,16 +114,14 @@ def bench_planner(scenario: str, n_weights: int, gen: bool) -> dict[str, list[fl
 def report_planner(scenario: str, n_weights: int) -> None:
     """Print the medians and ratios of ``bench_planner`` for both planner settings."""
     for gen in (True, False):
-        t = bench_planner(scenario, n_weights if gen else max(n_weights // 5, 4), gen)
-        n = len(t['old']) * (GEN_BLOCK if gen else 1)
+        n = n_weights if gen else max(n_weights // 3, 1)
+        t = bench_planner(scenario, n, gen)
         old = np.median(t['old'])
         line = (f'{scenario}: planner {"GEN_PLANNER" if gen else "default"}, {n} weights, '
-                f'CPU per solve: previous {old * 1e3:.1f} ms')
-        for name in ('new', 'new one at a time'):
-            if t[name]:
-                how = f'blocks of {GEN_BLOCK}' if gen and name == 'new' else 'one at a time'
-                line += (f', now ({how}) {np.median(t[name]) * 1e3:.1f} ms '
-                         f'({old / np.median(t[name]):.2f}x)')
+                f'median CPU per solve over blocks of {GEN_BLOCK}: previous {old * 1e3:.1f} ms')
+        for name, how in (('new', 'together'), ('new one at a time', 'one at a time')):
+            line += (f', now {how} {np.median(t[name]) * 1e3:.1f} ms '
+                     f'({old / np.median(t[name]):.2f}x)')
         print(line + f'; answers differing: {t["mismatches"][0]}')
 
 
@@ -139,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--skip-bank', action='store_true')
     ap.add_argument('--planner-weights', type=int, default=60,
                     help='generalisation weights for the planner comparison (default settings: '
-                    'a fifth of them)')
+                    'a third of them)')
     ap.add_argument('--only-planner', action='store_true')
     ap.add_argument('--scenarios', nargs='+', default=['driver', 'extended-driver'])
     args = ap.parse_args(argv)

@@ -133,8 +133,10 @@ def rollout(controls: np.ndarray, x0: Sequence[float] = ROBOT_X0) -> Rollout:
     n = controls.shape[0]
     x0_, y0_, th0, v0 = (float(a) for a in x0)
     v0_decay = _V0_DECAY.get(v0)
-    if v0_decay is None:
-        v0_decay = _V0_DECAY.setdefault(v0, v0 * _DECAY[None, :])
+    if v0_decay is None:                 # v0 * _DECAY[None, :], computed once per start speed
+        v0_decay = v0 * _DECAY[None, :]
+        v0_decay.setflags(write=False)
+        _V0_DECAY[v0] = v0_decay
     steer = np.repeat(controls[:, 0::2], BLOCK_STEPS, axis=1)          # (N, 50)
     v = v0_decay + _small_matmul(controls[:, 1::2], _GAIN)             # (N, 51)
     dv = DT * v[:, :STEPS]

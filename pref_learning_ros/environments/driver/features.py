@@ -5,11 +5,12 @@ Every feature is a function of the robot's recorded post-step states t = 1..50 (
 car's), divided by its std over uniform random controls. The divisor rule is the one behind the
 EAL constants of the first four features (the std of the raw feature over random controls);
 it is used for every new feature too. Each feature function returns its raw value (N,) and, when
-given the coefficient ``ck`` (N, 1) of that feature in a linear combination, adds the adjoint of
-``ck · value`` with respect to the recorded states, which ``dynamics.backprop`` turns into the
-gradient with respect to the controls. Min, max and absolute value features are not smooth:
-their gradient is the subgradient at the attained index (the argmin/argmax time step, the
-attained lane, ``sign(0) = 0``), which is the true gradient almost everywhere.
+given the coefficient ``ck`` (N, 1) of that feature in a linear combination (or one float for
+all rows), adds the adjoint of ``ck · value`` with respect to the recorded states, which
+``dynamics.backprop`` turns into the gradient with respect to the controls. Min, max and
+absolute value features are not smooth: their gradient is the subgradient at the attained index
+(the argmin/argmax time step, the attained lane, ``sign(0) = 0``), which is the true gradient
+almost everywhere.
 """
 
 from __future__ import annotations

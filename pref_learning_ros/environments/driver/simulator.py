@@ -113,7 +113,7 @@ class DriverEnv:
         return np.einsum('nd,nd->n', phi, wn), backprop(ro, *adj), phi
 
     def _grad(self, c: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """Return the gradient of ``_reward_and_grad`` alone, for one (d,) weight vector."""
+        """Return the gradient of ``_reward_and_grad`` alone (its features are not summed)."""
         ro = rollout(c, self.robot_x0)
         return backprop(ro, *features_and_adjoints(self.feature_names, self.scale, ro,
                                                    self.human, w, values=False)[1])
