@@ -32,7 +32,16 @@ __all__ = ['Planner', 'Scenario']
 
 
 class Planner(Protocol):
-    """Optimal paths for weights, on one start-goal pair of one scenario."""
+    """
+    Optimal paths for weights, on one start-goal pair of one scenario.
+
+    ``batch_exact``: whether ``optimal_paths(W)[k]`` is bit for bit ``optimal_path(W[k])`` for
+    every batch, so that callers may plan many weights at once without changing a result (the
+    Driver planner: yes; the lattice planners' batched Dijkstra sums edge costs by a matrix
+    product whose rounding depends on the batch, so a near-tie may break otherwise: no).
+    """
+
+    batch_exact: bool
 
     def optimal_path(self, weights: np.ndarray) -> Path:
         """Return the optimal path for one weight vector."""

@@ -139,17 +139,29 @@ def worst_utility(scenario: Scenario, u_bank: np.ndarray, w_u: np.ndarray) -> fl
     return worst
 
 
-def estimate_utility(learner, planner, w_hat: np.ndarray, w_u: np.ndarray, sense) -> float:
+def picked_utility(learner, w_u: np.ndarray, sense) -> Optional[float]:
     """
-    Return the true utility of the path the learner would drive now.
+    Return the true utility of the path the learner picked itself, or None if it picks none.
 
-    A learner that picks a path itself (``LookaheadLearner.estimate_features``: the Bayes path
-    of the bank) is scored on that path; the others on the planner's optimum for ``ŵ``.
+    A learner that picks a path (``LookaheadLearner.estimate_features``: the Bayes path of the
+    bank) is scored on that path; the others on the planner's optimum for ``ŵ``
+    (``optimal_utilities``).
     """
     pick = getattr(learner, 'estimate_features', None)
-    if pick is not None:
-        return float(utility(pick(), w_u, sense))
-    return planner.optimal_path(w_hat).utility(w_u, sense)
+    return None if pick is None else float(utility(pick(), w_u, sense))
+
+
+def optimal_utilities(planner, weights: np.ndarray, w_u: np.ndarray, sense) -> list[float]:
+    """
+    Return the true utility of ``P*(w)`` for each row of ``weights``, each as planned alone.
+
+    The rows are planned in one batch where the planner says that changes no result
+    (``batch_exact``: the Driver search is about 3× cheaper for ten weights at once), else one
+    at a time.
+    """
+    paths = (planner.optimal_paths(weights) if planner.batch_exact
+             else [planner.optimal_path(w) for w in weights])
+    return [p.utility(w_u, sense) for p in paths]
 
 
 def run_once(scenario: Scenario, cfg: SimulationConfig, run: int, derived: bool = False,
@@ -162,7 +174,8 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int, derived: bool 
     does (``core.derived_answers``) instead of from the run's answer stream (the paper runs).
     ``indifference`` δ > 0 lets the simulated user answer "about the same" (``=``) when the two
     utilities differ by less than δ (issue 12); it is kept out of ``SimulationConfig`` so the
-    reproduction's cache keys do not change.
+    reproduction's cache keys do not change. The estimates' optimal paths, which the errors
+    need but which do not steer the run, are planned together after the last answer.
     """
     st = run_streams(cfg.seed, run)
     pair = cfg.pair if cfg.pair is not None else run % len(scenario.start_goal_pairs)
@@ -187,6 +200,7 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int, derived: bool 
                            'optimum_nonpositive': bool(int(sense) * u_star <= 0),
                            'queries': [], 'answers': [], 'estimates': [], 'fallbacks': 0,
                            **{m: [] for m in metrics}}
+    u_est, w_hats = [], []
     for _ in range(cfg.iterations):
         q = learner.select()
         fa, fb = learner.query_features(q)
@@ -194,18 +208,24 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int, derived: bool 
                   else user.choose(fa, fb))
         learner.answer(q.id, choice)
         w_hat = learner.estimate()
-        u_k = estimate_utility(learner, planner, w_hat, w_u, sense)
+        u_est.append(picked_utility(learner, w_u, sense))
+        w_hats.append(np.array(w_hat, dtype=float))     # planned after the run
         rec['queries'].append([q.i, q.j])
         rec['answers'].append('AB='[choice])
         rec['fallbacks'] += int(q.fallback)
         rec['easiness'].append(easiness(float(utility(fa, w_u, sense)),
                                         float(utility(fb, w_u, sense)), cfg.temperature))
-        rec['path_error'].append(path_error(u_k, u_star))
-        rec['normalised_path_error'].append(normalised_path_error(u_k, u_star, u_min))
         rec['weight_error'].append(weight_error(w_hat, w_u))
         rec['estimates'].append(w_hat.tolist())
         if 'open_regret' in rec:
             rec['open_regret'].append(learner.open_regret)
+    todo = [k for k, u in enumerate(u_est) if u is None]
+    if todo:
+        planned = optimal_utilities(planner, np.array([w_hats[k] for k in todo]), w_u, sense)
+        for k, u in zip(todo, planned):
+            u_est[k] = u
+    rec['path_error'] = [path_error(u_k, u_star) for u_k in u_est]
+    rec['normalised_path_error'] = [normalised_path_error(u_k, u_star, u_min) for u_k in u_est]
     rec['stuck_updates'] = int(getattr(learner, 'stuck_updates', 0))
     return rec
 

@@ -149,6 +149,7 @@ class DriverPlanner:
     """
 
     sense = Sense.REWARD
+    batch_exact = True        # each weight's search is its own, batched or not (``search``)
 
     def __init__(self, env: DriverEnv, pool: Optional[Pool] = None, starts: int = 64,
                  pool_starts: int = 8, screen_iters: int = 100, polish: int = 3,

@@ -157,6 +157,7 @@ class LatticePlanner:
     """Optimal (minimum-cost) paths between one start state and one goal cell (any heading)."""
 
     sense = Sense.COST
+    batch_exact = False       # batched edge costs may round otherwise (``base.Planner``)
 
     def __init__(self, lattice: Lattice, start: tuple[int, int, int], goal: tuple[int, int]):
         self.lattice = lattice

@@ -28,6 +28,7 @@ class MapPlanner:
     """Optimal paths from a start pose ``(x, y, yaw)`` to a goal ``(x, y)``, map frame."""
 
     sense = Sense.COST
+    batch_exact = False       # batched edge costs may round otherwise (``base.Planner``)
 
     def __init__(self, lattice: MapLattice, start: tuple[float, float, float],
                  goal: tuple[float, float], path_spacing: float = 0.05, jobs: int = 1):
