@@ -51,13 +51,13 @@ CONVERGED = 0.01     # a run counts as converged at k when its path error is bel
 # machine, one BLAS thread per worker). Only the scheduling order (longest first) and the
 # ``--dry-run`` estimates use them; once a chunk is cached its own measured times are used.
 RUN_SECONDS = {
-    ('mobile-s', 'regret'): 0.16, ('mobile-s', 'entropy'): 0.47,
-    ('mobile-s', 'sample-regret'): 0.59, ('mobile-s', 'regret-literal'): 0.21,
-    ('mobile-s', 'random'): 0.23,
-    ('driver', 'regret'): 1.8, ('driver', 'entropy'): 8.7, ('driver', 'sample-regret'): 2.1,
-    ('driver', 'regret-literal'): 1.7, ('driver', 'random'): 1.7,
-    ('extended-driver', 'regret'): 2.8, ('extended-driver', 'entropy'): 13.6,
-    ('extended-driver', 'sample-regret'): 4.1, ('extended-driver', 'regret-literal'): 3.7,
-    ('extended-driver', 'random'): 3.7,
+    ('mobile-s', 'regret'): 0.07, ('mobile-s', 'entropy'): 0.5,
+    ('mobile-s', 'sample-regret'): 0.51, ('mobile-s', 'regret-literal'): 0.07,
+    ('mobile-s', 'random'): 0.07,
+    ('driver', 'regret'): 0.77, ('driver', 'entropy'): 2.0, ('driver', 'sample-regret'): 1.07,
+    ('driver', 'regret-literal'): 0.76, ('driver', 'random'): 0.76,
+    ('extended-driver', 'regret'): 1.25, ('extended-driver', 'entropy'): 3.05,
+    ('extended-driver', 'sample-regret'): 1.65, ('extended-driver', 'regret-literal'): 1.33,
+    ('extended-driver', 'random'): 1.37,
 }
-SOLVE_SECONDS = {'driver': 0.043, 'extended-driver': 0.12}
+SOLVE_SECONDS = {'driver': 0.03, 'extended-driver': 0.055}
