@@ -9,8 +9,8 @@ class derived from ``Scenario`` and one loader registered in ``environments.load
 
 Required: ``name``, ``sense``, ``weight_space``, ``feature_names``, ``start_goal_pairs`` and
 ``planner(pair)``, a ``Planner`` (``optimal_path``, ``optimal_paths`` and ``batch_exact``,
-whether a batch plans each weight bit for bit as alone). The optional pieces have working defaults here, so callers never probe with
-``hasattr``:
+whether a batch plans each weight bit for bit as alone). The optional pieces have working
+defaults here, so callers never probe with ``hasattr``:
 
 - ``run_bank``: the bank Ω of one run (default: sample weights, plan each exactly);
 - ``lookup_pool``: random trajectories the planner looks up (default: none);
