@@ -53,8 +53,8 @@ def test_stop_sends_sigint_and_kills_only_what_hangs():
     nodes.start('good', {'mode': 'clean'})
     nodes.start('stuck', {'mode': 'ignore'})
     assert nodes.any_running() and not nodes.any_exited()
-    # 3 s: a clean exit takes milliseconds, but a busy 2-core CI machine (the fuzz campaign
-    # beside the suite, the VM host's steal) once took over 1 s to schedule it
+    # 3 s: a clean exit takes milliseconds, but on a busy 2-core CI machine (the VM host
+    # taking much of the CPU) it once took over 1 s to be scheduled
     codes = nodes.stop(timeout=3.0)
     assert codes == [0, None]                   # clean exit; killed after the timeout
     assert not nodes.any_running()
