@@ -7,10 +7,13 @@ from pref_learning_ros.nodes import process_runner
 from pref_learning_ros.nodes.process_runner import node_command, node_env, NodeProcesses
 
 # A stand-in node: exits 0 on SIGINT (as the real nodes do), or hangs if told to ignore it.
+# Like rclpy.init, it installs its SIGINT handler itself: started from a background job of a
+# non-interactive shell (a CI runner's `cmd &`), a process inherits SIGINT ignored, and Python
+# then keeps it ignored instead of raising KeyboardInterrupt.
 FAKE_NODE = """
 import signal, sys, time
-if sys.argv[1] == 'ignore':
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+signal.signal(signal.SIGINT,
+              signal.SIG_IGN if sys.argv[1] == 'ignore' else signal.default_int_handler)
 print('up', flush=True)
 try:
     time.sleep(60)
@@ -53,8 +56,6 @@ def test_stop_sends_sigint_and_kills_only_what_hangs():
     nodes.start('good', {'mode': 'clean'})
     nodes.start('stuck', {'mode': 'ignore'})
     assert nodes.any_running() and not nodes.any_exited()
-    # 3 s: a clean exit takes milliseconds, but on a busy 2-core CI machine (the VM host
-    # taking much of the CPU) it once took over 1 s to be scheduled
-    codes = nodes.stop(timeout=3.0)
+    codes = nodes.stop(timeout=1.0)
     assert codes == [0, None]                   # clean exit; killed after the timeout
     assert not nodes.any_running()
