@@ -84,12 +84,15 @@ def _entropy_sums(z: np.ndarray, na: np.ndarray, e: np.ndarray, s: np.ndarray,
 
 def _gain_bits(h_sum: np.ndarray, dp_sum: np.ndarray, m: int) -> np.ndarray:
     """Return ``H(p̄) − (1/M) Σ_m H(p_m)`` in bits from the two sums of ``_entropy_sums``."""
-    m1 = 0.5 + dp_sum / m                                           # p̄_A
+    return (_answer_entropy(0.5 + dp_sum / m) - h_sum / m) / LN2         # p̄_A = ½ + Σ/M
+
+
+def _answer_entropy(m1: np.ndarray) -> np.ndarray:
+    """Return ``H(p̄)`` (nats) of the mean answer probabilities ``p̄_A``, with ``0·log 0 = 0``."""
     m2 = 1.0 - m1
     with np.errstate(divide='ignore', invalid='ignore'):
-        h_mean = -(np.where(m1 > 0, m1 * np.log(m1), 0.0)
-                   + np.where(m2 > 0, m2 * np.log(m2), 0.0))
-    return (h_mean - h_sum / m) / LN2
+        return -(np.where(m1 > 0, m1 * np.log(m1), 0.0)
+                 + np.where(m2 > 0, m2 * np.log(m2), 0.0))
 
 
 def gain_bound(psi_pool: np.ndarray, samples: np.ndarray, chunk: int = 8192) -> np.ndarray:
@@ -294,9 +297,4 @@ def _information_gain_log_sigmoid(psi: np.ndarray, samples: np.ndarray) -> np.nd
     lp1 = _log_sigmoid(z)
     p1 = np.exp(lp1)
     neg_h = (lp1 - z + p1 * z).mean(axis=1)                       # −mean_m H(p_m)
-    m1 = p1.mean(axis=1)
-    m2 = 1.0 - m1
-    with np.errstate(divide='ignore', invalid='ignore'):
-        h_mean = -(np.where(m1 > 0, m1 * np.log(m1), 0.0)
-                   + np.where(m2 > 0, m2 * np.log(m2), 0.0))
-    return (h_mean + neg_h) / LN2
+    return (_answer_entropy(p1.mean(axis=1)) + neg_h) / LN2

@@ -61,11 +61,8 @@ def write_ablation_report(results: dict[str, Any], abl: dict[str, Any], rc: Repr
                   f'![{a["figure"]}]({a["figure"]})', '']
     if study is not None:
         lines += study_lines(study)
-    seconds = {e: a['seconds'] for e, a in abl['environments'].items()}
-    total = sum(sum(v.values()) for v in seconds.values())
-    lines += [f'The ablations took {total / 60:.1f} min of CPU time: '
-              + json.dumps({e: {k: round(x, 1) for k, x in v.items()}
-                            for e, v in seconds.items()}), '']
+    total, per_part = _cpu_seconds(abl)
+    lines += [f'The ablations took {total / 60:.1f} min of CPU time: {per_part}', '']
     f = out / 'ablations.md'
     f.write_text('\n'.join(lines))
     return f
@@ -170,15 +167,20 @@ def _note_lines(env: str, res: dict[str, Any], rc: ReproConfig) -> list[str]:
 
 def _timing_lines(results: dict[str, Any]) -> list[str]:
     """Return the closing lines on the time each part took."""
-    seconds = {e: r['seconds'] for e, r in results['environments'].items()}
-    main = sum(sum(v.values()) for v in seconds.values())
-    lines = [f"CPU time of the paper's experiments: {main / 60:.1f} min (runs and "
-             'generalisation solves, each measured by the worker that ran it and stored with '
-             'its result in the cache, so a run served from the cache reports the same; the '
-             'wall time is about this divided by the number of workers). CPU seconds per part: '
-             + json.dumps({e: {k: round(x, 1) for k, x in v.items()}
-                           for e, v in seconds.items()}), '']
-    return lines
+    main, per_part = _cpu_seconds(results)
+    return [f"CPU time of the paper's experiments: {main / 60:.1f} min (runs and "
+            'generalisation solves, each measured by the worker that ran it and stored with '
+            'its result in the cache, so a run served from the cache reports the same; the '
+            'wall time is about this divided by the number of workers). CPU seconds per part: '
+            + per_part, '']
+
+
+def _cpu_seconds(doc: dict[str, Any]) -> tuple[float, str]:
+    """Return the CPU seconds of ``results.json`` or ``ablations.json`` in all, and per part."""
+    seconds = {e: r['seconds'] for e, r in doc['environments'].items()}
+    total = sum(sum(v.values()) for v in seconds.values())
+    return total, json.dumps({e: {k: round(x, 1) for k, x in v.items()}
+                              for e, v in seconds.items()})
 
 
 def ablation_lines(s: dict[str, Any], abl: dict[str, Any], rc: ReproConfig) -> list[str]:
