@@ -20,7 +20,7 @@ setup(
         (os.path.join('share', package_name, 'config', 'maps'), glob('config/maps/*')),
         (os.path.join('share', package_name, 'launch'), glob('launch/*.launch.xml')),
     ],
-    install_requires=['setuptools', 'numpy', 'scipy', 'PyYAML'],
+    install_requires=['setuptools', 'numpy', 'scipy', 'numba', 'PyYAML'],
     extras_require={
         'progress': ['tqdm'],
         'test': ['pytest'],

@@ -5,7 +5,8 @@ Run with ``./run bench`` or ``python benchmarks/bench_core.py``. Prints medians 
 the machine is shared, so compare figures from one run rather than across runs. The large
 regret selection is printed beside the previous release's full scan (ac645d6, frozen in
 ``test/naive_kernels.py``) on the same bank and posteriors, repeats interleaved, as a ratio; the
-MH posterior update beside the step-by-step sampler (740ab76, ``test/previous_mh.py``) likewise.
+MH posterior update beside the step-by-step sampler (740ab76, ``test/previous_mh.py``) and beside
+the numpy block walk of the previous release (6772d7a), which ``core.mh`` still runs without numba.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ sys.path.insert(0, os.path.join(ROOT, 'test'))
 
 import naive_kernels as previous  # noqa: E402
 import numpy as np  # noqa: E402
+from pref_learning_ros.core import mh  # noqa: E402
 from pref_learning_ros.core.learning import Learner, select_max_regret  # noqa: E402
 from pref_learning_ros.core.mh import mh_samples  # noqa: E402
 from pref_learning_ros.environments import load_scenario  # noqa: E402
@@ -85,19 +87,34 @@ def bench_large(scen, n: int, repeats: int) -> None:
               f'{b / a:5.1f}x; peak traced memory {peak:6.1f} MiB; {same}')
 
 
+def _numpy_walk(answers: np.ndarray, d: int, seed: int) -> np.ndarray:
+    """Run the previous release's MH update: the numpy block walk (no compiled kernel)."""
+    kernel, mh.walk_kernel = mh.walk_kernel, lambda: None
+    try:
+        return mh_samples(answers, d, np.random.default_rng(seed))
+    finally:
+        mh.walk_kernel = kernel
+
+
 def bench_mh(d: int, repeats: int) -> None:
-    """One MH update (10 Driver-scale answers, 6,000 proposals) beside the step-by-step one."""
+    """One MH update (10 Driver-scale answers, 6,000 proposals) beside the two previous ones."""
     answers = np.random.default_rng(d).normal(scale=3.0, size=(10, d))
-    new, old = [], []
-    for r in range(repeats):                # interleaved, the same generator seed for both
+    mh_samples(answers, d, np.random.default_rng(0))        # load (or compile) the kernel
+    new, block, loop = [], [], []
+    for r in range(repeats):                # interleaved, the same generator seed for all three
         new += timed(lambda: mh_samples(answers, d, np.random.default_rng(r)), 1)
-        old += timed(lambda: previous_mh.mh_samples(answers, d, np.random.default_rng(r)), 1)
+        block += timed(lambda: _numpy_walk(answers, d, r), 1)
+        loop += timed(lambda: previous_mh.mh_samples(answers, d, np.random.default_rng(r)), 1)
     same = all(np.array_equal(mh_samples(answers, d, np.random.default_rng(r)),
                               previous_mh.mh_samples(answers, d, np.random.default_rng(r)))
+               and np.array_equal(_numpy_walk(answers, d, r),
+                                  previous_mh.mh_samples(answers, d, np.random.default_rng(r)))
                for r in range(3))
-    a, b = statistics.median(new), statistics.median(old)
+    a, b, c = statistics.median(new), statistics.median(block), statistics.median(loop)
+    engine = 'compiled walk' if mh.walk_kernel() is not None else 'numpy walk (no numba)'
     print(f'MH posterior update, d = {d:2d}:                       median {a * 1e3:8.3f} ms'
-          f'   (target <= 20 ms), previous {b * 1e3:.3f} ms -> {b / a:4.2f}x; '
+          f'   (target <= 20 ms; {engine}), previous release (numpy block walk) '
+          f'{b * 1e3:.3f} ms -> {b / a:4.2f}x, step-by-step {c * 1e3:.3f} ms -> {c / a:4.2f}x; '
           f'{"bitwise equal samples" if same else "DIFFERENT samples"}')
 
 

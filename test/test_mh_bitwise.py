@@ -1,4 +1,9 @@
-"""The blocked MH walk gives the step-by-step sampler's samples bit for bit (``previous_mh``)."""
+"""
+Both MH walks give the step-by-step sampler's samples bit for bit (``previous_mh``).
+
+Every test runs twice: with the numba-compiled walk (``core.mh_compiled``) and with the numpy
+block walk that ``core.mh`` falls back to without numba.
+"""
 
 import itertools
 
@@ -19,6 +24,16 @@ def _case(seed: int, d: int, n: int, n_same: int, cone: bool):
         if seed % 3 == 0:
             g = np.vstack((g, np.zeros(d)))
     return psi, same, g
+
+
+@pytest.fixture(autouse=True, params=['compiled', 'numpy'])
+def engine(request, monkeypatch):
+    """Run the test with the compiled walk, then with the numpy block walk."""
+    if request.param == 'compiled':
+        assert mh.walk_kernel() is not None, 'numba is a dependency: the compiled walk must load'
+    else:
+        monkeypatch.setattr(mh, 'walk_kernel', lambda: None)
+    return request.param
 
 
 CASES = list(itertools.product((4, 10), (0, 1, 3, 7, 10, 12), (0, 2), (False, True)))

@@ -15,6 +15,7 @@ import functools
 from typing import Callable, Optional
 
 import numpy as np
+from pref_learning_ros.core.mh_compiled import accepted_steps, walk_kernel
 
 __all__ = ['log_likelihood', 'log_tie', 'mh_samples', 'MHSettings', 'TIE_NU']
 
@@ -92,13 +93,18 @@ def _chain(log_target: Callable[[np.ndarray], float], lx: float, dim: int,
     n_steps = settings.burn + settings.thin * settings.samples
     steps = rng.normal(scale=settings.step, size=(n_steps, dim))
     log_u = np.log(rng.random(n_steps))
-    walk = _Walk(log_target, lx, steps, log_u, cone, psi, same)
-    t = 0
-    while t < n_steps:
-        k = min(_TREE_DEPTH, n_steps - t)
-        walk.block(t, k)
-        t += k
-    acc = np.asarray(walk.accepted, dtype=np.intp)
+    kernel = walk_kernel()
+    if kernel is not None:            # numba: one compiled loop, doubtful steps decided here
+        acc = accepted_steps(kernel, log_target, lx, steps, log_u, cone, psi, same, _MARGIN,
+                             _tolerance(psi, same), TIE_NU)
+    else:
+        walk = _Walk(log_target, lx, steps, log_u, cone, psi, same)
+        t = 0
+        while t < n_steps:
+            k = min(_TREE_DEPTH, n_steps - t)
+            walk.block(t, k)
+            t += k
+        acc = np.asarray(walk.accepted, dtype=np.intp)
     # state after m acceptances: 0 + s_a1 + … + s_am, added left to right as the loop adds them
     states = np.add.accumulate(np.vstack((np.zeros((1, dim)), steps[acc])), axis=0)
     at = np.arange(settings.burn, n_steps)
@@ -111,6 +117,13 @@ def _chain(log_target: Callable[[np.ndarray], float], lx: float, dim: int,
 _TREE_DEPTH = 7        # chain steps decided per vectorised block (2^7 − 1 candidate states)
 _MARGIN = 1e-9         # a decision this close to its threshold is re-run exactly
 _SYNC = 16             # blocks between re-derivations of the state from the exact sum
+
+
+def _tolerance(psi: np.ndarray, same: np.ndarray) -> float:
+    """Return a bound far above the log target's rounding error at any state in the ball."""
+    # |w·ψ| <= |ψ|_1 there, and every term is 1-Lipschitz in w·ψ
+    return _MARGIN * (8.0 + 4.0 * (np.abs(psi).sum() + np.abs(same).sum())
+                      + 4.0 * (len(psi) + len(same)))
 
 
 @functools.lru_cache(maxsize=None)
@@ -173,9 +186,7 @@ class _Walk:
         self.lx: Optional[float] = lx0   # the loop's exact value there (None: not computed)
         self.x, self.synced, self.blocks = np.zeros(dim), 0, 0   # exact state at a sync
         self.accepted: list[int] = []
-        # |log target error| << this for states in the ball (|w·ψ| <= |ψ|_1, 1-Lipschitz terms)
-        self.tol = _MARGIN * (8.0 + 4.0 * (np.abs(psi).sum() + np.abs(same).sum())
-                              + 4.0 * (n + ns))
+        self.tol = _tolerance(psi, same)
 
     def approx(self, t0: int, k: int) -> tuple:
         """Return the projections, ``|y|²``, log target and least cone margin of each row."""
