@@ -86,3 +86,28 @@ def test_the_switch_turns_the_compiled_walk_off(monkeypatch):
         monkeypatch.delenv('PREF_LEARNING_ROS_JIT')
     assert mh_compiled.walk_kernel() is not None
     assert np.array_equal(off, mh.mh_samples(psi, 4, np.random.default_rng(1)))
+
+
+def test_a_kernel_that_fails_to_compile_leaves_the_numpy_walk(monkeypatch, caplog):
+    import numba
+
+    def broken(**_):
+        def wrap(_fn):
+            def fail(*_a):
+                raise RuntimeError('cannot cache function: no locator available')
+            return fail
+        return wrap
+
+    mh_compiled.walk_kernel.cache_clear()
+    monkeypatch.setattr(numba, 'njit', broken)
+    try:
+        assert mh_compiled.walk_kernel() is None
+        psi = np.random.default_rng(7).normal(scale=3.0, size=(4, 4))
+        off = mh.mh_samples(psi, 4, np.random.default_rng(2))
+    finally:
+        monkeypatch.undo()
+        mh_compiled.walk_kernel.cache_clear()
+    assert 'could not compile the MH walk (cache=True)' in caplog.text
+    assert 'could not compile the MH walk (cache=False)' in caplog.text
+    assert mh_compiled.walk_kernel() is not None
+    assert np.array_equal(off, mh.mh_samples(psi, 4, np.random.default_rng(2)))

@@ -13,6 +13,7 @@ those of the loop for the same generator.
 from __future__ import annotations
 
 import functools
+import logging
 import math
 import os
 from typing import Callable, Optional
@@ -20,6 +21,8 @@ from typing import Callable, Optional
 import numpy as np
 
 __all__ = ['accepted_steps', 'walk_kernel']
+
+log = logging.getLogger(__name__)
 
 
 def _walk(steps, log_u, psi, same, g, x, fx, t, acc, n_acc, tol, margin, nu):
@@ -80,14 +83,29 @@ def _walk(steps, log_u, psi, same, g, x, fx, t, acc, n_acc, tol, margin, nu):
 
 @functools.lru_cache(maxsize=None)
 def walk_kernel() -> Optional[Callable]:
-    """Return the compiled ``_walk`` (cached on disk by numba), or None without numba."""
+    """
+    Return the compiled ``_walk``, or None without numba (or with ``PREF_LEARNING_ROS_JIT=0``).
+
+    Compiled here, once per process, on a two-step chain: numba keeps the machine code in
+    ``__pycache__`` (or its user-wide cache where that is read-only), or, where it can write
+    neither, compiles without a disk cache. If compiling fails the numpy walk is used.
+    """
     if os.environ.get('PREF_LEARNING_ROS_JIT', '1') == '0':
         return None
     try:
         import numba
     except ImportError:
         return None
-    return numba.njit(cache=True, nogil=True)(_walk)
+    for cache in (True, False):
+        kernel = numba.njit(cache=cache, nogil=True)(_walk)
+        try:
+            kernel(np.zeros((2, 1)), np.zeros(2), np.zeros((1, 1)), np.zeros((1, 1)),
+                   np.zeros((1, 1)), np.zeros(1), 0.0, 0, np.zeros(2, np.intp), 0, 1e-9, 1e-9,
+                   1.0)
+            return kernel
+        except Exception as exc:      # noqa: B902 - any numba failure: next option
+            log.warning('numba could not compile the MH walk (cache=%s): %s', cache, exc)
+    return None
 
 
 def accepted_steps(kernel: Callable, log_target: Callable[[np.ndarray], float], lx0: float,
