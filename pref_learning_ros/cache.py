@@ -16,6 +16,7 @@ import hashlib
 import io
 import json
 import logging
+import mmap
 import os
 from pathlib import Path as FsPath
 import tempfile
@@ -51,12 +52,42 @@ def content_key(settings: dict[str, Any], code_version: str) -> str:
 
 
 def _checksum(arrays: dict[str, np.ndarray]) -> str:
+    """
+    Return the SHA-256 of the arrays' names, dtypes, shapes and bytes.
+
+    A memory-mapped array is hashed ``_HASH_CHUNK`` bytes at a time, and the pages hashed are
+    handed back (``_release``): verifying a pool then leaves it in the page cache, shared,
+    rather than resident in every worker that verified it (which made a worker that had
+    verified the twelve Driver pools count 1.6 GB of them in its RSS).
+    """
     h = hashlib.sha256()
     for name in sorted(arrays):
-        a = np.ascontiguousarray(arrays[name])
+        orig = arrays[name]
+        a = np.ascontiguousarray(orig)
         h.update(f'{name}:{a.dtype.str}:{a.shape}'.encode())
-        h.update(memoryview(a).cast('B'))
+        data = memoryview(a).cast('B')
+        mapped = isinstance(orig, np.memmap) and orig.flags.c_contiguous
+        step = _HASH_CHUNK if mapped else max(len(data), 1)
+        for lo in range(0, len(data), step):
+            h.update(data[lo:lo + step])
+            if mapped:
+                _release(orig, lo + step)
     return h.hexdigest()
+
+
+_HASH_CHUNK = 1 << 24      # bytes of a mapped array hashed between two releases
+
+
+def _release(a: np.memmap, upto: int) -> None:
+    """Drop this process's pages of ``a``'s mapping up to data byte ``upto`` (kept in cache)."""
+    mm = getattr(a, '_mmap', None)
+    if mm is None or not hasattr(mm, 'madvise') or not hasattr(mmap, 'MADV_DONTNEED'):
+        return
+    start = a.offset - a.offset % mmap.ALLOCATIONGRANULARITY   # where numpy's mapping begins
+    end = min(a.offset - start + upto, len(mm))
+    end -= end % mmap.PAGESIZE
+    if end > 0:
+        mm.madvise(mmap.MADV_DONTNEED, 0, end)
 
 
 def save_arrays(path: FsPath, key: str, settings: dict[str, Any],

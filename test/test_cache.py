@@ -55,3 +55,37 @@ def test_cached_json_reads_back_and_recomputes_a_torn_file(tmp_path):
     f.write_text('{"v": ')
     assert read_json(tmp_path, 'x', [1, 'a']) is None
     assert cached_json(tmp_path, 'x', [1, 'a'], lambda: {'v': 3}) == ({'v': 3}, False)
+
+
+def _resident_kib(path) -> int:
+    """Return this process's resident KiB of the mappings of ``path`` (``/proc/self/smaps``)."""
+    total, inside = 0, False
+    with open('/proc/self/smaps') as fh:
+        for line in fh:
+            head = line.split()
+            if head and '-' in head[0] and ':' not in head[0]:
+                inside = line.rstrip().endswith(str(path))
+            elif inside and line.startswith('Rss:'):
+                total += int(head[1])
+    return total
+
+
+@pytest.mark.skipif(not __import__('os').path.exists('/proc/self/smaps'), reason='Linux only')
+def test_verifying_a_mapped_pool_leaves_it_in_the_page_cache_not_resident(tmp_path):
+    f = tmp_path / 'pool.npz'
+    big = np.random.default_rng(0).normal(size=(1_000_000, 4))          # 32 MB
+    save_arrays(f, 'k', {}, {'features': big})
+    mapped = load_arrays(f, 'k', ('features',), mmap=True)['features']
+    assert _resident_kib(f) < 4096                 # verified (every byte hashed), not resident
+    assert float(mapped.sum()) == float(big.sum())
+    assert _resident_kib(f) > 30_000               # the measure sees pages once they are used
+
+
+def test_the_checksum_is_the_same_hashed_in_chunks(tmp_path, monkeypatch):
+    from pref_learning_ros import cache
+    f = tmp_path / 'c.npz'
+    save_arrays(f, 'k', {}, ARRAYS)
+    monkeypatch.setattr(cache, '_HASH_CHUNK', 1000)        # many chunks and releases per array
+    mapped = load_arrays(f, 'k', tuple(ARRAYS), mmap=True)  # checks the stored checksum
+    assert all(isinstance(a, np.memmap) for a in mapped.values())
+    assert cache._checksum(mapped) == cache._checksum(dict(ARRAYS))
