@@ -21,13 +21,14 @@ import os
 from pathlib import Path as FsPath
 import tempfile
 from typing import Any, Callable, Optional, Sequence
+import weakref
 import zipfile
 
 import numpy as np
 
 __all__ = ['cache_dir', 'CACHE_ENV', 'cached_arrays', 'cached_json', 'content_key', 'json_key',
-           'json_path', 'load_arrays', 'read_json', 'save_arrays', 'StaleCacheError',
-           'write_json']
+           'json_path', 'load_arrays', 'read_json', 'release_mapped', 'save_arrays',
+           'StaleCacheError', 'write_json']
 
 log = logging.getLogger(__name__)
 
@@ -164,7 +165,25 @@ def _mapped(path: FsPath, names: tuple[str, ...]) -> dict[str, np.ndarray]:
                 raise ValueError(f'{n}: data not {ALIGN}-byte aligned (an older file)')
             out[n] = np.memmap(path, dtype=dtype, mode='r', offset=fh.tell(), shape=shape,
                                order='F' if fortran else 'C')
+            _LIVE_MAPS[:] = [r for r in _LIVE_MAPS if r() is not None] + [weakref.ref(out[n])]
     return out
+
+
+_LIVE_MAPS: list[weakref.ref] = []      # the arrays ``_mapped`` gave out (arrays are unhashable)
+
+
+def release_mapped() -> None:
+    """
+    Hand back this process's resident pages of every array mapped from a cache file.
+
+    The data stay in the page cache, shared; the next read maps them again without I/O, with
+    the same bytes. A worker calls this after each task, so its RSS holds the pools of the task
+    at hand rather than every pool it has ever read (a reproduction worker reached 1.8 GB).
+    """
+    for ref in list(_LIVE_MAPS):
+        a = ref()
+        if a is not None:
+            _release(a, a.nbytes)
 
 
 def _mapped_or_none(path: FsPath, names: tuple[str, ...]) -> Optional[dict[str, np.ndarray]]:

@@ -89,3 +89,17 @@ def test_the_checksum_is_the_same_hashed_in_chunks(tmp_path, monkeypatch):
     mapped = load_arrays(f, 'k', tuple(ARRAYS), mmap=True)  # checks the stored checksum
     assert all(isinstance(a, np.memmap) for a in mapped.values())
     assert cache._checksum(mapped) == cache._checksum(dict(ARRAYS))
+
+
+@pytest.mark.skipif(not __import__('os').path.exists('/proc/self/smaps'), reason='Linux only')
+def test_release_mapped_hands_back_used_pages_and_the_data_stay(tmp_path):
+    from pref_learning_ros.cache import release_mapped
+    f = tmp_path / 'pool.npz'
+    big = np.random.default_rng(1).normal(size=(1_000_000, 4))
+    save_arrays(f, 'k', {}, {'features': big})
+    mapped = load_arrays(f, 'k', ('features',), mmap=True)['features']
+    total = float(mapped.sum())
+    assert _resident_kib(f) > 30_000
+    release_mapped()
+    assert _resident_kib(f) < 4096
+    assert float(mapped.sum()) == total == float(big.sum())      # read again, same bytes

@@ -87,3 +87,20 @@ def test_a_reproduction_served_from_the_cache_writes_the_same_results(tmp_path):
     assert seconds['regret'] > 0 and seconds['generalisation'] > 0
     assert main(QUICK_ARGS + ['--out', str(out)]) == 0
     assert (out / 'results.json').read_bytes() == first       # timings included
+
+
+def test_a_worker_hands_back_its_pool_pages_when_it_moves_to_another_scenario(monkeypatch):
+    from pref_learning_ros.experiments.reproduce import schedule
+    released, done = [], []
+    monkeypatch.setattr(schedule, '_LAST_TASK', [None])
+    monkeypatch.setattr(schedule, 'release_mapped', lambda: released.append(len(done)))
+    monkeypatch.setattr(schedule, 'worker_scenario', lambda source: source)
+    monkeypatch.setattr(schedule, 'run_once', lambda scen, cfg, run: done.append((scen, run)))
+    monkeypatch.setattr(schedule, 'solve_block', lambda case, w: done.append((case, len(w))))
+    for task in [('run', 'driver', None, 0), ('run', 'driver', None, 1),
+                 ('solve', 'driver-t1', [1, 2]), ('solve', 'driver-t1', [3]),
+                 ('solve', 'driver-t2', [4]), ('run', 'driver', None, 2)]:
+        schedule._task(task)
+    assert done == [('driver', 0), ('driver', 1), ('driver-t1', 2), ('driver-t1', 1),
+                    ('driver-t2', 1), ('driver', 2)]
+    assert released == [0, 2, 4, 5]       # before the first task and at each switch only

@@ -22,7 +22,7 @@ import time
 from typing import Any, Callable, Optional
 
 import numpy as np
-from pref_learning_ros.cache import read_json, write_json
+from pref_learning_ros.cache import read_json, release_mapped, write_json
 from pref_learning_ros.environments.base import Scenario
 from pref_learning_ros.experiments.parallel import Executor
 from pref_learning_ros.experiments.reproduce.config import (ABLATIONS, CACHE_VERSION,
@@ -161,15 +161,29 @@ def plan_work(rc: ReproConfig, scenarios: dict[str, Scenario], cache: FsPath,
 # -- the tasks, as workers run them ------------------------------------------------------------
 
 def _task(task: tuple) -> tuple[Any, float]:
-    """Run one task in a worker; return its result and the CPU seconds it took."""
+    """
+    Run one task in a worker; return its result and the CPU seconds it took.
+
+    When a worker moves to another scenario or generalisation case than its last task's, it
+    first hands back its resident pages of the mapped pools (``release_mapped``): they stay
+    shared in the page cache, and the worker's RSS holds the pools of the task at hand rather
+    than every pool it has read (a reproduction worker reached 1.8 GB).
+    """
     t = time.process_time()
-    if task[0] == 'run':
+    kind, where = task[0], task[1]
+    if _LAST_TASK[0] != (kind, where):
+        release_mapped()
+        _LAST_TASK[0] = (kind, where)
+    if kind == 'run':
         _, source, cfg, run = task
         out = run_once(worker_scenario(source), cfg, run)
     else:
         _, case, weights = task
         out = solve_block(case, weights)
     return out, time.process_time() - t
+
+
+_LAST_TASK: list = [None]      # (kind, scenario or case) of this worker's last task
 
 
 def _tasks(work: Work) -> list[tuple[float, tuple, tuple]]:
