@@ -5,7 +5,8 @@ As in the published implementation: a logistic answer model ``P(A) = σ(w·ψ)``
 rows ``ψ = s·(φ_A − φ_B)``, a uniform prior on the unit ball (intersected with the admissible
 cone where a scenario has one), and a chain restarted from 0 at every update (step 0.1, burn-in
 1000, thinning 50, M = 100 kept samples). "About the same" answers enter through Davidson's tie
-term (``log_tie``).
+term (``log_tie``). The chain's decisions run in ``mh_compiled``'s numba loop where numba imports,
+else in the numpy block walk here (``_Walk``); both give the step-by-step loop's samples bitwise.
 """
 
 from __future__ import annotations
