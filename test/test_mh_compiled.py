@@ -2,12 +2,12 @@
 
 import numpy as np
 from pref_learning_ros.core import mh, mh_compiled
-from pref_learning_ros.core.mh import _log_sigmoid, _tolerance, MHSettings, TIE_NU
+from pref_learning_ros.core.mh import _log_sigmoid, _tolerance, MHSettings
 import pytest
 
 
-def _accepted(psi, cone=None, margin=mh._MARGIN, seed=0):
-    """Run ``accepted_steps`` as ``core.mh`` does, counting the exact (numpy) evaluations."""
+def _accepted(psi, cone=None, seed=0):
+    """Run the compiled walk as ``core.mh`` does, counting the exact (numpy) evaluations."""
     d = psi.shape[1]
     s = MHSettings()
     rng = np.random.default_rng(seed)
@@ -19,11 +19,10 @@ def _accepted(psi, cone=None, margin=mh._MARGIN, seed=0):
         calls.append(w)
         return float(_log_sigmoid(psi @ w).sum())
 
-    same = np.empty((0, d))
-    tol = margin * (8.0 + 4.0 * np.abs(psi).sum() + 4.0 * len(psi))
-    acc = mh_compiled.accepted_steps(mh_compiled.walk_kernel(), log_target,
-                                     float(_log_sigmoid(np.zeros(len(psi))).sum()), steps,
-                                     log_u, cone, psi, same, margin, tol, TIE_NU)
+    chain = mh._Exact(log_target, float(_log_sigmoid(np.zeros(len(psi))).sum()), steps, log_u,
+                      cone)
+    acc = mh._compiled_accepted(mh_compiled.walk_kernel(), chain, psi, np.empty((0, d)))
+    assert chain.accepted == acc.tolist()          # the kernel's and the exact test's, in order
     return acc, len(calls), len(steps)
 
 
@@ -59,10 +58,11 @@ def test_the_kernel_decides_nearly_every_step_and_accepts_the_loops_steps():
     assert exact <= n // 100                # the numpy fallback is the rare case
 
 
-def test_a_wide_margin_sends_every_step_to_the_exact_test_with_the_same_result():
+def test_a_wide_margin_sends_every_step_to_the_exact_test_with_the_same_result(monkeypatch):
+    monkeypatch.setattr(mh, '_MARGIN', np.inf)
     psi = np.random.default_rng(5).normal(scale=3.0, size=(6, 4))
     cone = np.vstack((np.ones(4), np.eye(4)[:1]))
-    acc, exact, n = _accepted(psi, cone, margin=np.inf)
+    acc, exact, n = _accepted(psi, cone)
     assert np.array_equal(acc, _loop_accepted(psi, cone))
     assert exact > n // 10                  # every proposal in the ball and cone is evaluated
 

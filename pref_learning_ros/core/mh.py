@@ -16,7 +16,7 @@ import functools
 from typing import Callable, Optional
 
 import numpy as np
-from pref_learning_ros.core.mh_compiled import accepted_steps, walk_kernel
+from pref_learning_ros.core.mh_compiled import walk_kernel
 
 __all__ = ['log_likelihood', 'log_tie', 'mh_samples', 'MHSettings', 'TIE_NU']
 
@@ -87,17 +87,17 @@ def _chain(log_target: Callable[[np.ndarray], float], lx: float, dim: int,
     Run the random-walk chain from ``x0 = 0`` (log target ``lx`` there); keep M states.
 
     The chain is the one step-by-step loop of ``y = x + step_t``, accept if ``|y|² ≤ 1``, in
-    the cone and ``log u_t < log p(y) − log p(x)``, run ``_TREE_DEPTH`` steps at a time
-    (``_Walk``). The states are re-added exactly as that loop adds them, so the samples are
-    bitwise those of the loop for the same ``rng``.
+    the cone and ``log u_t < log p(y) − log p(x)``, run by the compiled kernel
+    (``_compiled_accepted``) or ``_TREE_DEPTH`` steps at a time (``_Walk``), each deciding in
+    doubt by the loop's own test (``_Exact``). The states are re-added exactly as that loop adds
+    them, so the samples are bitwise those of the loop for the same ``rng``.
     """
     n_steps = settings.burn + settings.thin * settings.samples
     steps = rng.normal(scale=settings.step, size=(n_steps, dim))
     log_u = np.log(rng.random(n_steps))
     kernel = walk_kernel()
-    if kernel is not None:            # numba: one compiled loop, doubtful steps decided here
-        acc = accepted_steps(kernel, log_target, lx, steps, log_u, cone, psi, same, _MARGIN,
-                             _tolerance(psi, same), TIE_NU)
+    if kernel is not None:            # numba: one compiled loop, doubtful steps by _Exact
+        acc = _compiled_accepted(kernel, _Exact(log_target, lx, steps, log_u, cone), psi, same)
     else:
         walk = _Walk(log_target, lx, steps, log_u, cone, psi, same)
         t = 0
@@ -127,6 +127,12 @@ def _tolerance(psi: np.ndarray, same: np.ndarray) -> float:
                       + 4.0 * (len(psi) + len(same)))
 
 
+def _scaled_cone_rows(g: Optional[np.ndarray], dim: int) -> np.ndarray:
+    """Return the cone's nonzero rows scaled to unit 1-norm (a zero row passes every y exactly)."""
+    g = np.empty((0, dim)) if g is None else g[np.any(g != 0.0, axis=1)]
+    return g / np.abs(g).sum(axis=1, keepdims=True)
+
+
 @functools.lru_cache(maxsize=None)
 def _tree(k: int) -> np.ndarray:
     """
@@ -151,7 +157,79 @@ def _tree_and_state(k: int) -> np.ndarray:
     return np.vstack((_tree(k), np.ones((1, (1 << k) - 1))))
 
 
-class _Walk:
+class _Exact:
+    """
+    The step-by-step loop's own decisions, for the steps a fast walk leaves in doubt.
+
+    It holds the exact state ``x`` (the loop's left-to-right sum of the accepted steps, brought
+    up to date by ``sync``), the loop's log target there (``lx``; None: not computed since the
+    last acceptance) and the accepted step indices, which the fast walk appends to.
+    """
+
+    def __init__(self, log_target: Callable[[np.ndarray], float], lx0: float,
+                 steps: np.ndarray, log_u: np.ndarray, cone: Optional[np.ndarray]) -> None:
+        self.log_target, self.lx0 = log_target, lx0
+        self.steps, self.log_u = steps, log_u
+        self.g = None if cone is None else np.atleast_2d(cone)
+        self.lx: Optional[float] = lx0
+        self.x, self.synced = np.zeros(steps.shape[1]), 0
+        self.accepted: list[int] = []
+
+    def sync(self) -> np.ndarray:
+        """Bring the exact state up to date: the loop's additions, left to right."""
+        if len(self.accepted) > self.synced:
+            rows = self.steps[self.accepted[self.synced:]]
+            self.x = np.add.accumulate(np.vstack((self.x[None], rows)), axis=0)[-1]
+            self.synced = len(self.accepted)
+        return self.x
+
+    def exact(self, t: int) -> bool:
+        """Decide step ``t`` as the step-by-step loop does (the same operations on the same x)."""
+        x = self.sync()
+        y = x + self.steps[t]
+        g = self.g
+        if y @ y <= 1.0 and (g is None or np.all(g @ y >= 0.0)):
+            ly = self.log_target(y)
+            if self.lx is None:           # the loop's value at x: x's own evaluation, repeated
+                self.lx = self.log_target(x) if self.accepted else self.lx0
+            if self.log_u[t] < ly - self.lx:
+                self.lx = ly
+                self.accepted.append(t)
+                return True
+        return False
+
+
+def _compiled_accepted(kernel: Callable, chain: _Exact, psi: np.ndarray, same: np.ndarray
+                       ) -> np.ndarray:
+    """
+    Return the accepted step indices: ``kernel`` (``mh_compiled``) decides, ``chain`` doubts.
+
+    The kernel runs from the exact state until a step is in doubt; ``chain.exact`` decides it,
+    and the kernel resumes after it from the exact state (and the exact log target, if known).
+    """
+    steps, log_u = chain.steps, chain.log_u
+    n_steps, dim = steps.shape
+    g = np.ascontiguousarray(_scaled_cone_rows(chain.g, dim))
+    psi, same = np.ascontiguousarray(psi), np.ascontiguousarray(same)
+    tol = _tolerance(psi, same)
+    acc = np.empty(n_steps, dtype=np.intp)
+    x, fx, n_acc, t = np.zeros(dim), chain.lx0, 0, 0
+    while True:
+        t, n_new, fx = kernel(steps, log_u, psi, same, g, x, fx, t, acc, n_acc, tol, _MARGIN,
+                              TIE_NU)
+        if n_new > n_acc:
+            chain.accepted += acc[n_acc:n_new].tolist()
+            chain.lx, n_acc = None, n_new
+        if t >= n_steps:
+            return acc[:n_acc]
+        if chain.exact(t):
+            acc[n_acc], n_acc = t, n_acc + 1
+        x[:] = chain.sync()
+        fx = fx if chain.lx is None else chain.lx
+        t += 1
+
+
+class _Walk(_Exact):
     """
     The chain between blocks: its state, the log target there and the accepted step indices.
 
@@ -167,16 +245,13 @@ class _Walk:
     def __init__(self, log_target: Callable[[np.ndarray], float], lx0: float,
                  steps: np.ndarray, log_u: np.ndarray, cone: Optional[np.ndarray],
                  psi: np.ndarray, same: np.ndarray) -> None:
-        self.log_target, self.lx0 = log_target, lx0
-        self.steps, self.log_u = steps, log_u.tolist()
-        self.g = None if cone is None else np.atleast_2d(cone)
+        super().__init__(log_target, lx0, steps, log_u.tolist(), cone)
         dim = steps.shape[1]
-        g = np.empty((0, dim)) if self.g is None else self.g
-        g = g[np.any(g != 0.0, axis=1)]  # a zero row passes every y exactly
+        g = _scaled_cone_rows(self.g, dim)
         n, ns, nc = len(psi), len(same), len(g)
         self.cols = (n, 2 * n, 2 * n + 1, 2 * n + 1 + ns, 2 * n + 1 + ns + nc)
         self.w = np.hstack((psi.T, -psi.T, psi.sum(axis=0)[:, None], same.T,
-                            (g / np.abs(g).sum(axis=1, keepdims=True)).T, np.eye(dim)))
+                            g.T, np.eye(dim)))
         self.proj = np.ascontiguousarray((steps @ self.w).T)
         self.coef = np.concatenate((np.full(n, 0.5), np.full(n, -1.0), [0.5]))
         self.aug = {j: np.empty((self.w.shape[1], j + 1)) for j in range(1, _TREE_DEPTH + 1)}
@@ -184,9 +259,7 @@ class _Walk:
         self.tie = np.ones(ns)
         self.base = np.zeros(self.w.shape[1])      # projections of the state (approximate)
         self.fx = lx0                    # log target at the state, to within rounding
-        self.lx: Optional[float] = lx0   # the loop's exact value there (None: not computed)
-        self.x, self.synced, self.blocks = np.zeros(dim), 0, 0   # exact state at a sync
-        self.accepted: list[int] = []
+        self.blocks = 0
         self.tol = _tolerance(psi, same)
 
     def approx(self, t0: int, k: int) -> tuple:
@@ -241,24 +314,6 @@ class _Walk:
 
     def sync(self) -> np.ndarray:
         """Bring the exact state up to date (the loop's additions) and re-project it."""
-        if len(self.accepted) > self.synced:
-            rows = self.steps[self.accepted[self.synced:]]
-            self.x = np.add.accumulate(np.vstack((self.x[None], rows)), axis=0)[-1]
-            self.synced = len(self.accepted)
-        self.base = self.x @ self.w
-        return self.x
-
-    def exact(self, t: int) -> bool:
-        """Decide step ``t`` as the step-by-step loop does (the same operations on the same x)."""
-        x = self.sync()
-        y = x + self.steps[t]
-        g = self.g
-        if y @ y <= 1.0 and (g is None or np.all(g @ y >= 0.0)):
-            ly = self.log_target(y)
-            if self.lx is None:           # the loop's value at x: x's own evaluation, repeated
-                self.lx = self.log_target(x) if self.accepted else self.lx0
-            if self.log_u[t] < ly - self.lx:
-                self.lx = ly
-                self.accepted.append(t)
-                return True
-        return False
+        x = super().sync()
+        self.base = x @ self.w
+        return x

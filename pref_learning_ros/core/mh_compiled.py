@@ -5,8 +5,8 @@ The MH chain's decisions compiled with numba: one machine-code loop over the 6,0
 walk otherwise, or when ``PREF_LEARNING_ROS_JIT=0``. Either way every decision is the
 step-by-step loop's: the kernel evaluates ``|y|²``, the cone margins and the log target of each
 proposal in its own rounding and stops at the first decision within the margin of its
-threshold (or on non-finite values); ``accepted_steps`` takes that one by the loop's own test on
-the loop's exact state, in numpy, and resumes the kernel after it. So the samples are bitwise
+threshold (or on non-finite values); ``core.mh`` takes that one by the loop's own test on the
+loop's exact state (``_Exact``) and resumes the kernel after it. So the samples are bitwise
 those of the loop for the same generator.
 """
 
@@ -20,7 +20,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-__all__ = ['accepted_steps', 'walk_kernel']
+__all__ = ['walk_kernel']
 
 log = logging.getLogger(__name__)
 
@@ -106,46 +106,3 @@ def walk_kernel() -> Optional[Callable]:
         except Exception as exc:      # noqa: B902 - any numba failure: next option
             log.warning('numba could not compile the MH walk (cache=%s): %s', cache, exc)
     return None
-
-
-def accepted_steps(kernel: Callable, log_target: Callable[[np.ndarray], float], lx0: float,
-                   steps: np.ndarray, log_u: np.ndarray, cone: Optional[np.ndarray],
-                   psi: np.ndarray, same: np.ndarray, margin: float, tol: float,
-                   nu: float) -> np.ndarray:
-    """
-    Return the indices of the accepted steps of the chain from 0, as the loop accepts them.
-
-    ``kernel`` decides all it can; each step it leaves in doubt is decided here by the loop's
-    test: ``y = x + step``, ``|y|² ≤ 1``, ``G y ≥ 0`` and ``log u < log p(y) − log p(x)``, with
-    ``x`` the exact sum of the accepted steps and ``log p(x)`` the loop's own value there.
-    """
-    n_steps, dim = steps.shape
-    g_full = None if cone is None else np.atleast_2d(cone)
-    g = np.empty((0, dim)) if g_full is None else g_full[np.any(g_full != 0.0, axis=1)]
-    g = np.ascontiguousarray(g / np.abs(g).sum(axis=1, keepdims=True))
-    psi, same = np.ascontiguousarray(psi), np.ascontiguousarray(same)
-    acc = np.empty(n_steps, dtype=np.intp)
-    x, xe, synced = np.zeros(dim), np.zeros(dim), 0   # kernel's state; exact state at `synced`
-    fx, lx, n_acc, t = lx0, lx0, 0, 0                  # lx: the loop's log p(x) (None: unknown)
-    while True:
-        t, n_new, fx = kernel(steps, log_u, psi, same, g, x, fx, t, acc, n_acc, tol, margin,
-                              nu)
-        if n_new > n_acc:
-            lx, n_acc = None, n_new
-        if t >= n_steps:
-            return acc[:n_acc]
-        if n_acc > synced:                    # the loop's additions, left to right
-            xe = np.add.accumulate(np.vstack((xe[None], steps[acc[synced:n_acc]])), axis=0)[-1]
-            synced = n_acc
-        y = xe + steps[t]
-        x[:] = xe
-        if y @ y <= 1.0 and (g_full is None or np.all(g_full @ y >= 0.0)):
-            ly = log_target(y)
-            if lx is None:
-                lx = log_target(xe) if n_acc else lx0
-            fx = lx
-            if log_u[t] < ly - lx:
-                acc[n_acc], n_acc, synced = t, n_acc + 1, n_acc + 1
-                xe, lx, fx = y, ly, ly
-                x[:] = y
-        t += 1
