@@ -203,11 +203,22 @@ def run_node(factory: Callable[..., Node], args: Optional[list[str]] = None,
 
 
 def _spin(node: Node, prog: str) -> int:
+    """
+    Spin ``node`` until shutdown; return 0, or ``EXIT_CODES['runtime']`` for an escaped error.
+
+    rclpy's SIGINT handler shuts the context down from another thread: when that lands between
+    two waits, the executor's next wait set fails with ``RCLError`` ("the given context is not
+    valid") instead of ``ExternalShutdownException`` (ros2/rclpy#398, ros2/ros2cli#854). An
+    error raised once the context is shut down is that race, a clean stop; the same error on a
+    live context is a bug and says so.
+    """
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:  # noqa: B902 - callbacks are guarded; this is a bug, say it
+        if not node.context.ok():
+            return 0
         print(f'{prog}: error: {one_line(exc)}', file=sys.stderr, flush=True)
         return EXIT_CODES['runtime']
     return 0

@@ -7,6 +7,7 @@ import sys
 
 import msg_adapters as ma
 import numpy as np
+from pref_learning_ros.nodes import common
 from pref_learning_ros.nodes.common import EXIT_CODES, private_discovery, StartupError
 from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
@@ -14,6 +15,7 @@ from pref_learning_ros.nodes.trust import GRACE_S
 from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
 from probe import Probe, query_status as status
 import pytest
+import rclpy
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, String
 from test_session import NAMES, reference, start, TOPICS
@@ -74,6 +76,27 @@ def test_discovery_defaults_and_warnings():
     assert 'domain every ROS machine shares' in notes[0] and 'subnet' in notes[1]
     assert private_discovery({'ROS_DOMAIN_ID': '7', 'ROS_AUTOMATIC_DISCOVERY_RANGE':
                               'LOCALHOST'}, warn=lambda s: None) == []
+
+
+@pytest.mark.parametrize('shut_down, code', [(True, 0), (False, EXIT_CODES['runtime'])])
+def test_a_wait_set_error_after_sigint_is_a_clean_stop(monkeypatch, capsys, shut_down, code):
+    """SIGINT's shutdown landing between two waits (RCLError, not ExternalShutdown) exits 0."""
+    ctx = rclpy.Context()
+    ctx.init()
+    node = rclpy.create_node('spin_race', context=ctx)
+
+    def spin(n):
+        if shut_down:
+            ctx.shutdown()              # what rclpy's SIGINT handler does from its thread
+        raise RuntimeError('failed to initialize wait set: the given context is not valid')
+    monkeypatch.setattr(common.rclpy, 'spin', spin)
+    try:
+        assert common._spin(node, 'planner_node') == code
+    finally:
+        node.destroy_node()
+        ctx.try_shutdown()
+    err = capsys.readouterr().err
+    assert ('planner_node: error: ' in err) == (not shut_down), err
 
 
 def test_an_int_for_a_double_is_taken_and_every_parameter_has_a_value(graph):
