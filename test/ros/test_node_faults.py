@@ -80,7 +80,7 @@ def test_discovery_defaults_and_warnings():
 
 @pytest.mark.parametrize('shut_down, code', [(True, 0), (False, EXIT_CODES['runtime'])])
 def test_a_wait_set_error_after_sigint_is_a_clean_stop(monkeypatch, capsys, shut_down, code):
-    """SIGINT's shutdown landing between two waits (RCLError, not ExternalShutdown) exits 0."""
+    """A shutdown by SIGINT between two waits (RCLError, not ExternalShutdown) exits 0."""
     ctx = rclpy.Context()
     ctx.init()
     node = rclpy.create_node('spin_race', context=ctx)
