@@ -17,6 +17,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from .guard import (exit_code_of, EXIT_CODES, guarded, one_line, report_fault, StartupError,
                     unknown_parameters)
+from .transport import loopback_transport
 from .trust import TopicTrust, trusted
 
 __all__ = ['EXIT_CODES', 'GuardedNode', 'LATCHED', 'StartupError', 'VOLATILE', 'choice_param',
@@ -179,6 +180,7 @@ def run_node(factory: Callable[..., Node], args: Optional[list[str]] = None,
     """
     prog = _prog(factory)
     private_discovery(warn=lambda text: print(f'{prog}: {text}', file=sys.stderr))
+    loopback_transport()            # a restart after a crash must be heard (transport.py)
     rclpy.init(args=args)
     node = None
     code = 0
