@@ -180,7 +180,10 @@ def run_node(factory: Callable[..., Node], args: Optional[list[str]] = None,
     """
     prog = _prog(factory)
     private_discovery(warn=lambda text: print(f'{prog}: {text}', file=sys.stderr))
-    loopback_transport()            # a restart after a crash must be heard (transport.py)
+    kept = loopback_transport()     # a restart after a crash must be heard (transport.py)
+    if kept and kept.endswith('is missing'):
+        print(f'{prog}: warning: {kept}: using shared memory, which a restart after a crash '
+              'may not hear', file=sys.stderr)
     rclpy.init(args=args)
     node = None
     code = 0
