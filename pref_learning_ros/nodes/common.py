@@ -17,7 +17,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from .guard import (exit_code_of, EXIT_CODES, guarded, one_line, report_fault, StartupError,
                     unknown_parameters)
-from .transport import loopback_transport
+from .transport import is_loopback_profile, loopback_transport
 from .trust import TopicTrust, trusted
 
 __all__ = ['EXIT_CODES', 'GuardedNode', 'LATCHED', 'StartupError', 'VOLATILE', 'choice_param',
@@ -156,7 +156,8 @@ def private_discovery(env: Optional[dict] = None, warn: Callable[[str], None] = 
                      'anyone on it can answer for the operator')
     if not env.get('ROS_AUTOMATIC_DISCOVERY_RANGE'):
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    elif env['ROS_AUTOMATIC_DISCOVERY_RANGE'].strip().upper() not in ('LOCALHOST', 'OFF'):
+    elif env['ROS_AUTOMATIC_DISCOVERY_RANGE'].strip().upper() not in ('LOCALHOST', 'OFF') \
+            and not is_loopback_profile(env):   # set by loopback_transport: localhost only
         notes.append(f"ROS_AUTOMATIC_DISCOVERY_RANGE is {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}:"
                      ' nodes on other machines of the subnet can reach this one')
     for note in notes:

@@ -23,7 +23,7 @@ from __future__ import annotations
 import os
 from typing import MutableMapping, Optional
 
-__all__ = ['OPT_OUT', 'PROFILE', 'loopback_transport']
+__all__ = ['OPT_OUT', 'PROFILE', 'is_loopback_profile', 'loopback_transport']
 
 PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fastdds_loopback_udp.xml')
 OPT_OUT = 'PREF_LEARNING_ROS_SHM'            # =1: keep rmw's LOCALHOST transports (with SHM)
@@ -68,3 +68,9 @@ def loopback_transport(env: Optional[MutableMapping[str, str]] = None,
     for var in _PROFILE_VARS:
         env[var] = PROFILE
     return None
+
+
+def is_loopback_profile(env: MutableMapping[str, str]) -> bool:
+    """Say whether ``env`` is what ``loopback_transport`` set (a child of a node inherits it)."""
+    return (env.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '').strip().upper() == 'SYSTEM_DEFAULT'
+            and env.get('FASTRTPS_DEFAULT_PROFILES_FILE') == PROFILE)

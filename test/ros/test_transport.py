@@ -13,6 +13,7 @@ import time
 
 from conftest import DOMAIN_ID
 from pref_learning_ros.nodes import transport
+from pref_learning_ros.nodes.common import private_discovery
 from pref_learning_ros.nodes.process_runner import node_command, node_env, NodeProcesses
 from pref_learning_ros.nodes.transport import loopback_transport, OPT_OUT, PROFILE
 from probe import Probe
@@ -35,7 +36,12 @@ def test_a_plain_localhost_fast_dds_node_gets_the_loopback_profile(tmp_path):
         assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == PROFILE == \
             env['FASTDDS_DEFAULT_PROFILES_FILE']
         assert env['ROS_DOMAIN_ID'] == '7'
+        before = dict(env)                  # a child process inherits it: no change, no warning
+        assert loopback_transport(env, cwd=str(tmp_path)) and env == before
+        assert private_discovery(env, warn=lambda s: None) == []
     assert os.path.isfile(PROFILE)
+    assert private_discovery(dict(LOCAL, ROS_AUTOMATIC_DISCOVERY_RANGE='SYSTEM_DEFAULT'),
+                             warn=lambda s: None)          # SYSTEM_DEFAULT alone still warns
 
 
 @pytest.mark.parametrize('extra, words', [
