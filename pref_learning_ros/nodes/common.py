@@ -180,11 +180,12 @@ def run_node(factory: Callable[..., Node], args: Optional[list[str]] = None,
     with the code ``EXIT_CODES`` gives its kind of failure.
     """
     prog = _prog(factory)
-    private_discovery(warn=lambda text: print(f'{prog}: {text}', file=sys.stderr))
-    kept = loopback_transport()     # a restart after a crash must be heard (transport.py)
-    if kept and kept.endswith('is missing'):
-        print(f'{prog}: warning: {kept}: using shared memory, which a restart after a crash '
-              'may not hear', file=sys.stderr)
+
+    def say(text: str) -> None:
+        print(f'{prog}: {text}', file=sys.stderr)
+
+    private_discovery(warn=say)
+    loopback_transport(warn=say)    # a restart after a crash must be heard (transport.py)
     rclpy.init(args=args)
     node = None
     code = 0

@@ -6,9 +6,9 @@ reuses the shared-memory port of a process killed by SIGKILL finds the port a zo
 re-creates it, while a long-lived writer keeps pushing into the removed segment. The restarted
 node discovers every peer and is never sent a sample (eProsima/Fast-DDS#5469 and #5053; the
 fix proposed in #4728 and #4737 is not released). A learner restarted after a crash would wait
-for planner replies forever. ``scripts/restart_check.py`` shows it: 3 of 60 restarted
-subscribers of a steady publisher heard nothing in 15 s with rmw's LOCALHOST transports, 0 of
-60 with the profile below.
+for planner replies forever. ``scripts/restart_check.py`` shows it: over three runs of 60
+restarts of a subscriber to a steady publisher, 5 of 180 heard nothing in 15 s with rmw's
+LOCALHOST transports, 0 of 120 with the profile below (``docs/reliability.md``).
 
 Under ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` rmw_fastrtps always adds a shared-memory
 transport, whatever an XML profile says. So each node of this package, before ``rclpy.init``,
@@ -21,7 +21,7 @@ before and talk to them over loopback UDP.
 from __future__ import annotations
 
 import os
-from typing import MutableMapping, Optional
+from typing import Callable, MutableMapping, Optional
 
 __all__ = ['OPT_OUT', 'PROFILE', 'is_loopback_profile', 'loopback_transport']
 
@@ -32,14 +32,15 @@ _CWD_PROFILES = ('DEFAULT_FASTRTPS_PROFILES.xml', 'DEFAULT_FASTDDS_PROFILES.xml'
 
 
 def loopback_transport(env: Optional[MutableMapping[str, str]] = None,
-                       cwd: Optional[str] = None) -> Optional[str]:
+                       cwd: Optional[str] = None,
+                       warn: Callable[[str], None] = lambda text: None) -> Optional[str]:
     """
     Give a Fast DDS LOCALHOST node the loopback UDP profile; return why not, or ``None``.
 
     Only a plain localhost Fast DDS setup is changed: another middleware, another discovery
     range, static peers, the deprecated ``ROS_LOCALHOST_ONLY``, a profile file of the user's
     (by variable or in the working directory) or ``PREF_LEARNING_ROS_SHM=1`` leave ``env`` as
-    it is.
+    it is. A missing bundled profile (a broken install) is also passed to ``warn``.
 
     >>> env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     >>> loopback_transport(env), env['ROS_AUTOMATIC_DISCOVERY_RANGE']
@@ -63,6 +64,8 @@ def loopback_transport(env: Optional[MutableMapping[str, str]] = None,
     if own:
         return f'a Fast DDS profile of your own ({own[0]})'
     if not os.path.isfile(PROFILE):
+        warn(f'warning: {PROFILE} is missing: using shared memory, which a restart after a '
+             'crash may not hear')
         return f'{PROFILE} is missing'
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
     for var in _PROFILE_VARS:

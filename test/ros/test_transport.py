@@ -69,6 +69,13 @@ def test_a_profile_in_the_working_directory_is_the_users(tmp_path):
     assert env == LOCAL
 
 
+def test_a_missing_profile_is_said_and_changes_nothing(tmp_path, monkeypatch):
+    monkeypatch.setattr(transport, 'PROFILE', str(tmp_path / 'gone.xml'))
+    env, said = dict(LOCAL), []
+    assert 'is missing' in loopback_transport(env, cwd=str(tmp_path), warn=said.append)
+    assert env == LOCAL and len(said) == 1 and 'gone.xml is missing' in said[0]
+
+
 def _mapped_shm_ports(pid):
     with open(f'/proc/{pid}/maps') as f:
         return sum('fastrtps_port' in line for line in f)
