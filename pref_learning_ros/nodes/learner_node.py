@@ -17,14 +17,14 @@ from typing import Any, Optional
 import uuid
 
 from msg_adapters import (decode_reply, empty_path, encode_request, matrix_to_msg, parse_answer,
-                          parse_history, path_to_msg, query_summary, rejection_hint,
-                          stamp_to_sec, status_line)
+                          parse_history, path_to_msg, query_summary, stamp_to_sec,
+                          status_line)
 from nav_msgs.msg import Path as PathMsg
 from pref_learning_ros.core.bank import Bank
 from pref_learning_ros.core.journal import entry_of, JournalError
 from pref_learning_ros.core.learning import Answer, Query
 from pref_learning_ros.core.model import Path
-from pref_learning_ros.core.session import AnswerRejected, Session
+from pref_learning_ros.core.session import Session
 from pref_learning_ros.experiments.simulation import (make_learner, query_paths, run_streams,
                                                       SimulationConfig)
 from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
@@ -33,13 +33,14 @@ import yaml
 
 from .common import (declare_scenario_streams, describe, guarded, GuardedNode, LATCHED,
                      run_node, trusted, VOLATILE)
+from .learner_answer import AnswerTaking
 from .learner_journal import must_resume, open_journal, resume
 from .learner_params import ANSWERS, declare_learner_parameters, REPLIES
-from .learner_support import LETTERS, replay_history, RequestPlan, status_doc, waiting_reason
+from .learner_support import replay_history, RequestPlan, status_doc, waiting_reason
 from .nav_outputs import NavOutputs
 
 
-class LearnerNode(GuardedNode):
+class LearnerNode(AnswerTaking, GuardedNode):
     """Bank building, then select -> publish -> wait for an answer -> update, in callbacks."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -317,59 +318,11 @@ class LearnerNode(GuardedNode):
         t0 = int(info.get('received_timestamp') or 0) or time.time_ns()
         source = f"{self.answer_sub.topic_name} seq {info.get('publication_sequence_number')}"
         try:
-            qid, choice = answer = parse_answer(msg.data)
+            qid, choice = parse_answer(msg.data)
         except ValueError as exc:
             self._reject('answer', str(exc))
             return
-        if self.nav is not None and self.nav.owns_answers:   # goal_pose: answers and undo
-            try:
-                text = self.nav.on_answer(qid, choice, source)
-            except ValueError as exc:
-                self._reject(f'answer {msg.data!r}', str(exc))
-                return
-            self.accepted, self.ack = self.accepted + 1, self.nav.last_ack   # as for the plain
-            self._note(text)
-            return
-        if self.session is None:
-            self._reject(f'answer {msg.data!r}', self.failed or
-                         'no query yet: Ω is still being built')
-            return
-        try:
-            if answer.is_undo:
-                self._undo(qid, source)
-            else:
-                self._apply(qid, choice, source)
-        except AnswerRejected as exc:
-            current = self.session.current.id if self.session.current else None
-            hint = f'; {rejection_hint(self.answer_sub.topic_name, current)}'
-            self._reject(f'answer {msg.data!r}', f'{exc}{hint}')
-            return
-        self._after_answer(t0)
-
-    def _apply(self, qid: Optional[int], choice: int, source: str) -> None:
-        """Apply, journal (durably), then acknowledge; a failed write takes the answer back."""
-        a = self.session.submit(qid, choice)
-        try:
-            self._journal('answer', a, source)
-        except OSError as exc:
-            self.session.undo()
-            raise AnswerRejected(f'the journal cannot be written ({exc}); answer not taken')
-        self.accepted += 1
-        self.ack = f'{a.query_id}:{LETTERS[a.choice]}'
-        self._last = f'accepted {self.ack}'
-
-    def _undo(self, qid: Optional[int], source: str) -> None:
-        """Journal the undo first, then replay all but the last answer."""
-        hist = self.session.learner.history
-        if not hist or (qid is not None and qid != hist[-1].query_id):
-            self.session.undo(qid)              # raises AnswerRejected with the reason
-        try:
-            self._journal('undo', hist[-1], source)
-        except OSError as exc:
-            raise AnswerRejected(f'the journal cannot be written ({exc}); undo not done')
-        a, self.accepted = self.session.undo(), self.accepted + 1
-        self.ack = f'{a.query_id}:undo'
-        self._last = f'undid the answer to query {a.query_id}; asking it again'
+        self.take_answer(qid, choice, source, t0, msg.data, self.topic_hint())
 
 
 def main(args: Optional[list[str]] = None) -> None:
