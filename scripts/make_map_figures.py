@@ -64,12 +64,13 @@ def main() -> None:
     fig.savefig(out / 'map_query.png', dpi=90)
     plt.close(fig)
 
-    mask, top = preference_mask(scen.map_lattice, learner.estimate())
+    mask, low = preference_mask(scen.map_lattice, learner.estimate(), scen.mask_costs)
     fig, ax = plt.subplots(figsize=(9, 5.6))
     im = ax.imshow(np.ma.masked_less(mask.astype(float), 0), cmap='viridis', origin='lower',
                    extent=ext, vmin=0, vmax=99)
     ax.set_facecolor('#444444')
-    fig.colorbar(im, ax=ax, label=f'mask value (99 = {top:.3g} learned cost per metre)')
+    fig.colorbar(im, ax=ax, label=f'mask value (0 = the cheapest rate, {low:.3g} per metre; '
+                 f'{scen.mask_costs.planner})')
     ax.set_title('preference_mask of the estimate (grey: -1, left to Nav2)')
     ax.set_xlabel('x (m, map frame)')
     ax.set_ylabel('y (m)')

@@ -109,10 +109,10 @@ def test_zones_from_mask(tmp_path):
     zone_of, names = zones_from_mask(g, mask, {10: 'north', 20: 'south'}, 'test')
     assert names == ('north', 'south')
     assert (zone_of == 0).sum() == 9 * 19 and zone_of[40 - 5, 5] == 0 and zone_of[5, 5] == 1
-    with pytest.raises(ScenarioError, match='does not name'):
+    with pytest.raises(ScenarioError, match=r'test: .*mask values \[20\] that no zone names'):
         zones_from_mask(g, mask, {10: 'north'}, 'test')
-    with pytest.raises(ScenarioError, match='used twice'):
-        zones_from_mask(g, mask, {10: 'north', 20: 'north'}, 'test')
+    both, names = zones_from_mask(g, mask, {10: 'north', 20: 'north'}, 'test')  # one name,
+    assert names == ('north',) and (both == 0).sum() == 9 * 19 + 10 * 29      # two areas
     other = load_map_yaml(write_map(tmp_path, 'mask2', mask_px, mode='raw', resolution=0.1))
     with pytest.raises(ScenarioError, match='size, resolution and origin'):
         zones_from_mask(g, other, {10: 'north', 20: 'south'}, 'test')
@@ -142,7 +142,7 @@ def test_polygon_errors(tmp_path):
     g = _grid(tmp_path)
     a = {'name': 'a', 'points': [[0.2, 0.2], [1.0, 0.2], [1.0, 1.0]]}
     b = {'name': 'b', 'points': [[0.5, 0.3], [1.2, 0.3], [1.2, 1.2]]}
-    with pytest.raises(ScenarioError, match="overlaps zone 'a'"):
+    with pytest.raises(ScenarioError, match="zone 'b' overlaps zone 'a'"):
         zones_from_polygons(g, [a, b], 'test')
     out = {'name': 'out', 'points': [[0.2, 0.2], [9.0, 0.2], [1.0, 1.0]]}
     with pytest.raises(ScenarioError, match='outside the map'):

@@ -7,10 +7,12 @@ from map_helpers import warehouse_pixels, write_map
 import numpy as np
 from pref_learning_ros.environments.map.lattice import MapLattice
 from pref_learning_ros.environments.map.mapfile import load_map_yaml
-from pref_learning_ros.environments.map.mask import (cost_rates, MASK_MAX, preference_mask,
-                                                     rates_from_mask)
+from pref_learning_ros.environments.map.mask import (cost_rates, mask_costs_from, MASK_MAX,
+                                                     PlannerCosts, preference_mask,
+                                                     rates_from_mask, saturated_share)
 from pref_learning_ros.environments.map.planner import MapPlanner
 from pref_learning_ros.environments.map.zones import zones_from_polygons
+from pref_learning_ros.errors import ScenarioError
 import pytest
 
 
@@ -61,20 +63,45 @@ def facility(tmp_path):
     return make_facility(tmp_path)
 
 
-def test_mask_keeps_rate_ratios_and_marks_unsafe_cells_unknown(facility):
-    w = np.array([1.0, -1.2, 0.5, 1.0])
-    mask, top = preference_mask(facility, w)
+def test_mask_is_zero_at_the_cheapest_rate_and_grows_with_how_much_dearer(facility):
+    w = np.array([1.0, -1.2, 0.5, 1.0])           # rates: slow 3.0, lane 0.8, top 2.5, else 2.0
+    mask, low = preference_mask(facility, w)
     rate = cost_rates(facility, w)
-    assert top == pytest.approx(1.0 + 2.0)
-    assert set(np.unique(mask[np.isfinite(rate)])) <= set(range(1, MASK_MAX + 1))
-    assert np.all(mask[facility.unsafe] == -1) and np.all(mask[~facility.unsafe] >= 1)
-    back = rates_from_mask(mask, top)
     ok = np.isfinite(rate)
-    assert np.allclose(back[ok], rate[ok], atol=0.5 * top / MASK_MAX)
+    assert low == pytest.approx(0.8)
+    zone = facility.zone_of
+    # NavFn: a step costs 50 + 0.8 c, so c = 62.5 (rate / 0.8 - 1) and the mask is c / 2.54
+    for k, expect in ((1, 0), (-1, 37), (2, 52), (0, 68)):
+        assert set(np.unique(mask[ok & (zone == k)])) == {expect}
+    assert np.all(mask[facility.unsafe] == -1) and np.all(mask[~facility.unsafe] >= 0)
+    back = rates_from_mask(mask, low)              # what NavFn charges, in learned units
+    assert np.allclose(back[ok], rate[ok], atol=low * 0.016 * 1.3)
+    smac = PlannerCosts('smac_2d')                 # 1 + 2 c / 252: 3x is the most it can say
+    assert smac.max_ratio == pytest.approx(1 + 2 * 251 / 252)
+    m2, _ = preference_mask(facility, w, smac)
+    dear = ok & ((zone == 0) | (zone == 2))     # 3.75x and 3.125x saturate, 2.5x does not
+    assert set(np.unique(m2[dear])) == {MASK_MAX} and np.all(m2[ok & ~dear] < MASK_MAX)
+    assert saturated_share(facility, w, smac) == pytest.approx(dear.sum() / ok.sum())
+    assert saturated_share(facility, w) == 0.0
+    theta = PlannerCosts('theta_star')             # quadratic: c = 252 sqrt(extra / 2)
+    m3, _ = preference_mask(facility, w, theta)
+    assert set(np.unique(m3[ok & (zone == -1)])) == {round(252 * np.sqrt(1.5 / 2) / 2.54)}
     with pytest.raises(ValueError, match='non-positive'):
         preference_mask(facility, np.array([-3.0, 0.0, 0.0, 1.0]))
     with pytest.raises(ValueError, match='4 entries'):
         preference_mask(facility, np.ones(3))
+
+
+def test_mask_costs_from_a_scenario_block():
+    assert mask_costs_from(None, 's') == PlannerCosts()
+    c = mask_costs_from({'planner': 'smac_hybrid', 'cost_penalty': 3.0}, 's')
+    assert c.extra(252) == pytest.approx(3.0 / (1 - 0.015))
+    with pytest.raises(ScenarioError, match='s: preference_mask.planner must be one of'):
+        mask_costs_from({'planner': 'dwb'}, 's')
+    with pytest.raises(ScenarioError, match='cost_penalty must be > 0'):
+        mask_costs_from({'planner': 'smac_2d', 'cost_penalty': -1}, 's')
+    with pytest.raises(ScenarioError, match='takes'):
+        mask_costs_from({'neutral': 3}, 's')
 
 
 @pytest.mark.parametrize('planning_resolution', [0.05, 0.1])
@@ -101,8 +128,8 @@ def test_plain_planner_on_the_mask_is_within_5_percent_of_preferred_plan(tmp_pat
     gx, gy = g.local_to_world(3.65, 2.15)
     plan = MapPlanner(facility, (float(sx), float(sy), 0.0), (float(gx), float(gy)))
     preferred = plan.optimal_path(w)
-    mask, _ = preference_mask(facility, w)
-    rate = rates_from_mask(mask)                              # the documented read-back
+    mask, low = preference_mask(facility, w)
+    rate = rates_from_mask(mask, low)                         # what NavFn charges per metre
     cells = plain_dijkstra(rate, g.resolution, tuple(int(c) for c in g.world_to_cell(sx, sy)),
                            tuple(int(c) for c in g.world_to_cell(gx, gy)))
     true_rate = cost_rates(facility, w)

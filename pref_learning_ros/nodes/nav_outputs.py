@@ -41,7 +41,6 @@ from pref_learning_ros.environments.map.mask import preference_mask
 from pref_learning_ros.environments.map.pair_journal import (answered, map_key, opened,
                                                              plan_bank, restore, undone)
 from pref_learning_ros.environments.map.scenario import MapScenario
-from pref_learning_ros.environments.map.zones import zones_from_mask
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
@@ -76,10 +75,8 @@ class MapInput:
     def _rebuild(self) -> None:
         try:
             grid = occupancy_to_gridmap(self._map)
-            zones = None
-            if grid.values.shape != self.scenario.zone_of.shape or self._mask is not None:
-                zones = self._zones(grid)
-            scen = self.scenario.with_grid(grid, zones)
+            live = None if self._mask is None else occupancy_to_gridmap(self._mask)
+            scen = self.scenario.with_grid(grid, live_mask=live)   # zones: see with_grid
             for k in range(len(scen.start_goal_pairs)):
                 scen.planner(k)                    # the file's pairs must still be reachable
         except ValueError as exc:
@@ -88,19 +85,6 @@ class MapInput:
         self.scenario, self.live = scen, True
         self._rebuilt(scen, f'map {grid.width}x{grid.height} at {grid.resolution:g} m, '
                             f'lattice {scen.map_lattice.n_states} states')
-
-    def _zones(self, grid) -> np.ndarray:
-        if self._mask is None or not self.scenario.zone_table:
-            raise ValueError(f'the map ({grid.width}x{grid.height}) does not have the geometry '
-                             "of the scenario's zones; serve a zone mask on zone_mask")
-        try:
-            zone_of, names = zones_from_mask(grid, occupancy_to_gridmap(self._mask),
-                                             self.scenario.zone_table, 'zone_mask')
-        except Exception as exc:  # noqa: BLE001 - ScenarioError or ValueError: one reason
-            raise ValueError(str(exc)) from None
-        if names != self.scenario.zone_names:
-            raise ValueError(f'zone_mask names {names}, the scenario {self.scenario.zone_names}')
-        return zone_of
 
 
 class NavOutputs:
@@ -308,7 +292,7 @@ class NavOutputs:
         self._write(answered(c, query_id, choice, now, source), 'answer not taken')
         self._ask(c.submit(query_id, choice))
         self.last_ack = f"{c.answers[-1].query_id}:{'AB='[choice]}"
-        return f"accepted {query_id or ''}:{'AB='[choice]} on pair {c.active}"
+        return f'accepted {self.last_ack} on pair {c.active}'
 
     def _ask(self, q) -> None:
         c = self.contexts
@@ -334,7 +318,7 @@ class NavOutputs:
             return
         scen, stamp = self.scenario, self.node.get_clock().now().to_msg()
         try:
-            mask, _ = preference_mask(scen.map_lattice, self._estimate)
+            mask, _ = preference_mask(scen.map_lattice, self._estimate, scen.mask_costs)
             plan = scen.planner_for(self.start, self.goal).optimal_path(self._estimate)
         except ValueError as exc:
             self._rejected('estimate', str(exc))

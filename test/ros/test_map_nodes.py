@@ -118,7 +118,9 @@ def test_map_goal_pose_mask_and_markers(session):
     assert type(learner.nav.contexts.learner) is type(learner.session.learner)   # lookahead
     n, q = len(learner.nav.contexts.answers), learner.nav.contexts.current.id
     answer.publish(String(data='same'))                # "about the same" on a robot pair too
-    assert graph.spin_until(lambda: 'accepted :=' in _status(probe, 'query/status')['last'])
+    # a bare answer is acknowledged with the id of the query it answered, not as ':='
+    assert graph.spin_until(lambda: f'accepted {q}:= on pair 1' in
+                            _status(probe, 'query/status')['last'])
     answer.publish(String(data=f'{q} undo'))           # undo on the pair, not the file's session
     assert graph.spin_until(lambda: f'undid the answer to query {q} on pair 1' in
                             _status(probe, 'query/status')['last'])
@@ -129,7 +131,8 @@ def test_map_goal_pose_mask_and_markers(session):
     mask = late.last('preference_mask')
     grid = nav.occupancy_to_gridmap(mask)
     assert grid.same_geometry(scen.grid)
-    assert set(np.unique(grid.values)) <= {-1, *range(1, MASK_MAX + 1)}
+    assert set(np.unique(grid.values)) <= {-1, *range(0, MASK_MAX + 1)}
+    assert 0 in set(np.unique(grid.values))                  # the cheapest zone adds nothing
     assert grid.values[30, 8] == -1                          # the live map's extra obstacle
     markers = late.last('markers').markers
     assert markers[0].action == Marker.DELETEALL

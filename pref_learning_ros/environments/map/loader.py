@@ -8,10 +8,12 @@ from typing import Any, Mapping
 
 import numpy as np
 from pref_learning_ros.core.model import Sense, WeightSpace
-from pref_learning_ros.environments.map.mapfile import GridMap, load_map_yaml
+from pref_learning_ros.environments.map.mapfile import GridMap, load_map_yaml, read_map_settings
+from pref_learning_ros.environments.map.mask import mask_costs_from
 from pref_learning_ros.environments.map.scenario import (build_lattice, MapScenario, PoseGoal,
                                                          Robot)
-from pref_learning_ros.environments.map.zones import zones_from_mask, zones_from_polygons
+from pref_learning_ros.environments.map.zone_masks import mask_source
+from pref_learning_ros.environments.map.zones import Zones, ZoneSpec
 from pref_learning_ros.errors import ScenarioError
 
 _ROBOT_KEYS = ('planning_resolution', 'robot_radius', 'headings', 'speed', 'rotation_time',
@@ -72,16 +74,29 @@ def robot_from(cfg: Any, where: str) -> Robot:
     return Robot(**vals)
 
 
-def zones_from(cfg: Any, grid: GridMap, base: FsPath, where: str
-               ) -> tuple[np.ndarray, tuple[str, ...]]:
-    """Zones from ``zones: {mask, values}`` or ``zones: {polygons}``."""
-    if not isinstance(cfg, Mapping) or (('mask' in cfg) == ('polygons' in cfg)):
-        raise ScenarioError(f'{where}: zones needs exactly one of mask (with values) or '
-                            'polygons')
-    if 'polygons' in cfg:
-        return zones_from_polygons(grid, cfg['polygons'], where)
-    mask = load_map_yaml(_file(cfg['mask'], base, f'{where}: zones.mask'))
-    return zones_from_mask(grid, mask, _need(cfg, 'values', f'{where}: zones'), where)
+def zones_from(cfg: Any, grid: GridMap, base: FsPath, where: str) -> tuple[Zones, ZoneSpec]:
+    """Zones from ``zones:``: one source (``mask`` + selectors, or ``polygons``) or a list."""
+    sources_raw = cfg if isinstance(cfg, list) else [cfg]
+    if not sources_raw:
+        raise ScenarioError(f'{where}: zones must not be empty')
+    sources = []
+    for k, src in enumerate(sources_raw):
+        w = where if not isinstance(cfg, list) else f'{where}: zones[{k}]'
+        if not isinstance(src, Mapping) or (('mask' in src) == ('polygons' in src)):
+            raise ScenarioError(f'{w}: each zone source needs exactly one of mask (with values, '
+                                'filter_values, ranges or obstacles) or polygons')
+        if 'polygons' in src:
+            if sorted(set(src) - {'polygons'}):
+                raise ScenarioError(f'{w}: a polygons source takes no other keys, got '
+                                    f'{sorted(src)}')
+            sources.append(('polygons', src['polygons'], w))
+            continue
+        path = _file(src['mask'], base, f'{w}: zones.mask')
+        reading = read_map_settings(path)
+        mask = load_map_yaml(path)
+        sources.append(('mask', mask_source(src, str(path), reading), mask))
+    spec = ZoneSpec(tuple(sources))
+    return spec.build(grid), spec
 
 
 def cone_space(dim: int, speed: float, cfg: Any, where: str) -> WeightSpace:
@@ -112,10 +127,11 @@ def map_scenario_from_dict(data: Mapping[str, Any], source: str = '<dict>') -> M
     if str(data.get('sense', 'cost')).lower() != 'cost':
         raise ScenarioError(f'{src}: map scenarios are cost tasks (sense: cost)')
     grid = load_map_yaml(_file(_need(data, 'map', src), base, f'{src}: map'))
-    zone_of, names = zones_from(_need(data, 'zones', src), grid, base, src)
+    zones, spec = zones_from(_need(data, 'zones', src), grid, base, src)
+    grid = zones.apply_obstacles(grid)
     robot = robot_from(data.get('planning'), src)
     try:
-        lattice = build_lattice(grid, zone_of, names, robot)
+        lattice = build_lattice(grid, zones.zone_of, zones.names, robot)
     except ValueError as exc:
         raise ScenarioError(f'{src}: planning: {exc}') from None
     pairs_raw = _need(data, 'start_goal_pairs', src)
@@ -131,10 +147,10 @@ def map_scenario_from_dict(data: Mapping[str, Any], source: str = '<dict>') -> M
     bank_size, p = int(learn.get('bank_size', 200)), float(learn.get('p', 0.85))
     if bank_size < 2 or not 0.5 < p <= 1.0:
         raise ScenarioError(f'{src}: need learning.bank_size >= 2 and learning.p in (0.5, 1]')
-    zcfg = data['zones']
-    table = ({int(k): str(v) for k, v in zcfg['values'].items()} if 'mask' in zcfg else None)
-    scen = MapScenario(name, Sense.COST, grid, zone_of, names, robot, lattice, tuple(pairs),
-                       space, bank_size, p, str(data.get('description', '')), src, table)
+    scen = MapScenario(name, Sense.COST, grid, zones.zone_of, zones.names, robot, lattice,
+                       tuple(pairs), space, bank_size, p, str(data.get('description', '')), src,
+                       spec, zone_labels=zones.labels, extra_obstacles=zones.obstacles,
+                       mask_costs=mask_costs_from(data.get('preference_mask'), src))
     for k in range(len(pairs)):
         try:
             scen.planner(k)

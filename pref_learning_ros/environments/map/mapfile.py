@@ -173,8 +173,27 @@ def _number(doc: Mapping[str, Any], key: str, default: Any, where: str) -> float
     return v
 
 
-def load_map_yaml(path: str | FsPath) -> GridMap:
-    """Read a map_server YAML and its image; every problem is a ``ScenarioError``."""
+@dataclass(frozen=True)
+class MapReading:
+    """How a map YAML reads its pixels (mode, negate, thresholds) and where its image is."""
+
+    mode: str
+    negate: bool
+    occupied_thresh: float
+    free_thresh: float
+    resolution: float
+    origin: tuple[float, float, float]
+    image: FsPath
+
+    def value_of(self, pixel: int) -> int:
+        """Return the cell value map_server publishes for one grey pixel value."""
+        px = np.array([[pixel]], dtype=np.uint8)
+        return int(pixels_to_values(px, None, self.mode, self.negate, self.occupied_thresh,
+                                    self.free_thresh)[0, 0])
+
+
+def read_map_settings(path: str | FsPath) -> MapReading:
+    """Read and check a map_server YAML (not its image); every problem is a ``ScenarioError``."""
     path = FsPath(path)
     where = str(path)
     try:
@@ -204,9 +223,16 @@ def load_map_yaml(path: str | FsPath) -> GridMap:
         raise ScenarioError(f'{where}: negate must be 0 or 1, got {negate!r}')
     image = FsPath(doc['image'])
     image = image if image.is_absolute() else path.parent / image
+    return MapReading(mode, bool(negate), occ_t, free_t, res, (org[0], org[1], org[2]), image)
+
+
+def load_map_yaml(path: str | FsPath) -> GridMap:
+    """Read a map_server YAML and its image; every problem is a ``ScenarioError``."""
+    r = read_map_settings(path)
     try:
-        pixels, alpha = read_image(image)
+        pixels, alpha = read_image(r.image)
     except Exception as exc:  # noqa: BLE001 - any decoding failure is a bad image
-        raise ScenarioError(f'{where}: cannot read image {str(image)!r}: {exc}') from None
-    values = pixels_to_values(pixels, alpha, mode, bool(negate), occ_t, free_t)
-    return GridMap(values, res, (org[0], org[1], org[2]))
+        raise ScenarioError(f'{path}: cannot read image {str(r.image)!r}: {exc}') from None
+    values = pixels_to_values(pixels, alpha, r.mode, r.negate, r.occupied_thresh,
+                              r.free_thresh)
+    return GridMap(values, r.resolution, r.origin)

@@ -14,8 +14,10 @@ import numpy as np
 from pref_learning_ros.core.model import Sense, WeightSpace
 from pref_learning_ros.environments.base import Scenario
 from pref_learning_ros.environments.map.lattice import MapLattice
-from pref_learning_ros.environments.map.mapfile import GridMap
+from pref_learning_ros.environments.map.mapfile import GridMap, OCCUPIED
+from pref_learning_ros.environments.map.mask import PlannerCosts
 from pref_learning_ros.environments.map.planner import MapPlanner
+from pref_learning_ros.environments.map.zones import ZoneSpec
 from pref_learning_ros.errors import ScenarioError
 
 
@@ -58,8 +60,16 @@ class MapScenario(Scenario):
     p: float = 0.85
     description: str = ''
     source: str = '<dict>'
-    zone_table: Optional[dict] = None       # mask value -> zone name, when zones are a mask
+    zone_table: Optional[ZoneSpec] = None   # the zone sources, to draw them on a live map
+    zone_labels: tuple[str, ...] = ()       # display names (``label:``), else the zone names
+    extra_obstacles: Optional[np.ndarray] = None     # keepout mask cells made obstacles
+    mask_costs: PlannerCosts = field(default_factory=PlannerCosts)
     _planners: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """Display names of the zones (their names where no ``label:`` was given)."""
+        return self.zone_labels or self.zone_names
 
     @property
     def feature_names(self) -> tuple[str, ...]:
@@ -80,16 +90,41 @@ class MapScenario(Scenario):
         """Return a planner between any start pose and goal (``ValueError`` with a reason)."""
         return MapPlanner(self.map_lattice, start, goal, self.robot.path_spacing)
 
-    def with_grid(self, grid: GridMap, zone_of: Optional[np.ndarray] = None) -> 'MapScenario':
-        """Return this scenario on another map (a live ``map`` topic); zones must fit it."""
+    def with_grid(self, grid: GridMap, zone_of: Optional[np.ndarray] = None,
+                  live_mask: Optional[GridMap] = None) -> 'MapScenario':
+        """
+        Return this scenario on another map (a live ``map`` topic); ``ValueError`` with a reason.
+
+        The zones stay as they are on a map of the same geometry; on another geometry polygons
+        are drawn again on it, and mask zones need ``live_mask`` (the live ``zone_mask``).
+        """
+        obstacles = self.extra_obstacles
+        if zone_of is None and (live_mask is not None
+                                or grid.values.shape != self.zone_of.shape):
+            if self.zone_table is None:
+                raise ValueError(f'the map ({grid.width}x{grid.height}) does not have the '
+                                 "geometry of the scenario's zones; serve a zone mask on "
+                                 'zone_mask')
+            try:
+                z = self.zone_table.build(grid, live_mask)
+            except ScenarioError as exc:
+                raise ValueError(str(exc)) from None
+            if z.names != self.zone_names:
+                raise ValueError(f'the zones on the new map are {z.names}, the scenario has '
+                                 f'{self.zone_names}')
+            zone_of, obstacles = z.zone_of, z.obstacles
         zones = self.zone_of if zone_of is None else zone_of
         if zones.shape != grid.values.shape:
             raise ValueError(f'the zones cover {zones.shape[1]}x{zones.shape[0]} cells, the new '
                              f'map {grid.width}x{grid.height}')
+        if obstacles is not None and obstacles.shape == grid.values.shape and obstacles.any():
+            grid = GridMap(np.where(obstacles, OCCUPIED, grid.values).astype(np.int8),
+                           grid.resolution, grid.origin)
         lat = build_lattice(grid, zones, self.zone_names, self.robot)
         return MapScenario(self.name, self.sense, grid, zones, self.zone_names, self.robot, lat,
                            self.start_goal_pairs, self.weight_space, self.bank_size, self.p,
-                           self.description, self.source, self.zone_table)
+                           self.description, self.source, self.zone_table, self.zone_labels,
+                           obstacles, self.mask_costs)
 
     def describe(self) -> str:
         """Map size, lattice size, zones, and distinct optimal paths per start-goal pair."""
@@ -101,8 +136,9 @@ class MapScenario(Scenario):
                  f'headings: {int(lat.node_free.sum())} free nodes, {lat.n_states} states, '
                  f'{lat.n_edges} edges; robot radius {r.robot_radius:g} m',
                  f'  zones ({len(self.zone_names)}): ' + ', '.join(
-                     f'{n} {int((self.zone_of == k).sum())} cells'
-                     for k, n in enumerate(self.zone_names)),
+                     f'{n}{_label(n, lab)} {int(((self.zone_of == k) & ~g.blocked).sum())} '
+                     'free cells'
+                     for k, (n, lab) in enumerate(zip(self.zone_names, self.labels))),
                  f'  d = {self.dim}, weights: {self.weight_space.kind}, '
                  f'|Omega| = {self.bank_size} per run']
         w = self.weight_space.sample(np.random.default_rng(0), self.bank_size)
@@ -112,6 +148,10 @@ class MapScenario(Scenario):
             lines.append(f'  start-goal pair {k}: {n} distinct optimal paths for '
                          f'{self.bank_size} weights')
         return '\n'.join(lines)
+
+
+def _label(name: str, label: str) -> str:
+    return '' if label == name else f' ({label!r})'
 
 
 def build_lattice(grid: GridMap, zone_of: np.ndarray, names: tuple[str, ...], robot: Robot
