@@ -7,9 +7,9 @@ from map_helpers import warehouse_pixels, write_map
 import numpy as np
 from pref_learning_ros.environments.map.lattice import MapLattice
 from pref_learning_ros.environments.map.mapfile import load_map_yaml
-from pref_learning_ros.environments.map.mask import (cost_rates, mask_costs_from, MASK_MAX,
-                                                     PlannerCosts, preference_mask,
-                                                     rates_from_mask, saturated_share)
+from pref_learning_ros.environments.map.mask import (cost_rates, mask_costs_from, PlannerCosts,
+                                                     preference_mask, rates_from_mask,
+                                                     saturated_share)
 from pref_learning_ros.environments.map.planner import MapPlanner
 from pref_learning_ros.environments.map.zones import zones_from_polygons
 from pref_learning_ros.errors import ScenarioError
@@ -79,13 +79,16 @@ def test_mask_is_zero_at_the_cheapest_rate_and_grows_with_how_much_dearer(facili
     smac = PlannerCosts('smac_2d')                 # 1 + 2 c / 252: 3x is the most it can say
     assert smac.max_ratio == pytest.approx(1 + 2 * 251 / 252)
     m2, _ = preference_mask(facility, w, smac)
-    dear = ok & ((zone == 0) | (zone == 2))     # 3.75x and 3.125x saturate, 2.5x does not
-    assert set(np.unique(m2[dear])) == {MASK_MAX} and np.all(m2[ok & ~dear] < MASK_MAX)
+    dear = ok & ((zone == 0) | (zone == 2))     # 3.75x and 3.125x are beyond it, 2.5x is not
+    s = (smac.max_ratio - 1) / 2.75              # so every extra shrinks alike, the top to 99
+    for k, extra in ((0, 2.75), (2, 2.125), (-1, 1.5), (1, 0.0)):
+        assert set(np.unique(m2[ok & (zone == k)])) == {round(126 * extra * s / 2.54)}
     assert saturated_share(facility, w, smac) == pytest.approx(dear.sum() / ok.sum())
     assert saturated_share(facility, w) == 0.0
     theta = PlannerCosts('theta_star')             # quadratic: c = 252 sqrt(extra / 2)
     m3, _ = preference_mask(facility, w, theta)
-    assert set(np.unique(m3[ok & (zone == -1)])) == {round(252 * np.sqrt(1.5 / 2) / 2.54)}
+    s = (theta.max_ratio - 1) / 2.75               # 1 + 2 (251 / 252)^2 is its most
+    assert set(np.unique(m3[ok & (zone == -1)])) == {round(252 * np.sqrt(1.5 * s / 2) / 2.54)}
     with pytest.raises(ValueError, match='non-positive'):
         preference_mask(facility, np.array([-3.0, 0.0, 0.0, 1.0]))
     with pytest.raises(ValueError, match='4 entries'):

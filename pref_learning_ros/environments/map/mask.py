@@ -11,10 +11,13 @@ a cost-0 step by ``rate / rate_min − 1``, ``rate_min`` being the cheapest rate
 
     extra(cell) = rate(cell) / rate_min − 1                  0 in the cheapest zone
     cost(cell)  = PlannerCosts.cost_for(extra)     NavFn: 62.5 · extra; Smac 2D: 126 · extra
-    mask(cell)  = clip(round(cost / 2.54), 0, 99)            99 -> cost 251, never lethal
+    mask(cell)  = round(cost / 2.54)                         at most 99 (cost 251), never lethal
 
 The cheapest zone gets mask 0: the keepout filter's max leaves the inflation layer's gradient
-there untouched. A zone dearer than the planner can express (cost above 251) saturates at 99.
+there untouched. Each planner can say at most ``PlannerCosts.max_ratio`` (NavFn 5.0, Smac 2D
+3.0): when the dearest rate is further above the cheapest, every extra is shrunk by the same
+factor so the dearest lands on 99 (the order and the proportions between zones are kept, the
+trade-off against distance is then weaker than learned).
 Cells the robot centre may not occupy (blocked, or within the robot radius) are -1 (unknown):
 the filter leaves them to Nav2's own static and inflation layers. docs/map.md has a worked
 example and the limits (turns, the time weight, saturation).
@@ -128,7 +131,11 @@ def preference_mask(lattice: MapLattice, weights: np.ndarray,
         raise ValueError('the weights give a non-positive cost per metre somewhere: they lie '
                          'outside the weight space')
     low = float(np.nanmin(rate))
-    cost = costs.cost_for(np.where(safe, rate, low) / low - 1.0)
+    extra = np.where(safe, rate, low) / low - 1.0
+    top, most = float(extra.max()), costs.max_ratio - 1.0
+    if top > most:                     # too strong for the planner: shrink every extra alike
+        extra = extra * (most / top)
+    cost = costs.cost_for(extra)
     scaled = np.clip(np.rint(cost / COST_PER_MASK), 0, MASK_MAX)
     return np.where(safe, scaled, -1).astype(np.int8), low
 
@@ -149,7 +156,7 @@ def rates_from_mask(mask: np.ndarray, rate_min: float,
 
 def saturated_share(lattice: MapLattice, weights: np.ndarray,
                     costs: Optional[PlannerCosts] = None) -> float:
-    """Return the share of safe cells whose learned rate the mask cannot express (capped)."""
+    """Return the share of safe cells whose rate is beyond the planner's range (shrunk)."""
     costs = costs or PlannerCosts()
     rate = cost_rates(lattice, weights)
     safe = np.isfinite(rate)
