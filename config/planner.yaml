@@ -5,3 +5,4 @@
     scenario: mobile-s          # bundled scenario name or path to a scenario file
     start_goal_pair: 0          # index into the scenario's start_goal_pairs
     frame_id: map               # frame of plan, plan/features' path and ~/map
+    max_request_rows: 1000      # larger planner/request messages get an error reply

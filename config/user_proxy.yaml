@@ -11,3 +11,4 @@
     temperature: 1.0            # logistic: P(A) = sigmoid((u_a - u_b) / T)
     p: 0.85                     # pstep: probability of choosing the better path
     answer_delay: 0.0           # simulated: seconds before each answer is published
+    map_topic: ''               # operator: grid to draw on; '' = every */map grid on the graph

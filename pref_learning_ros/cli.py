@@ -34,36 +34,63 @@ DEFAULT_JOBS = 1       # worker processes of every --jobs option; 0 means all co
 SCHEDULER_HELP = ("run on Dask: 'local' (a LocalCluster of --jobs workers) or a scheduler "
                   'address such as tcp://host:8786 (default: local processes)')
 
-EPILOG = f"""\
+EXIT_EPILOG = f"""\
 exit codes:
   {EXIT_OK}  success
   {EXIT_FAILURE}  an unexpected failure (a bug; the traceback is printed)
   {EXIT_USAGE}  a usage error: unknown option, missing argument, value out of range
   {EXIT_INPUT}  an unreadable or invalid input: unknown or malformed scenario, unreadable
      result file, bad weights, a start-goal pair that does not exist, an output folder
-     that does not exist, an empty or unreachable --scheduler address
-
+     that does not exist or cannot be written, an empty or unreachable --scheduler address
+"""
+JOBS_EPILOG = f"""
 --jobs N (simulate, reproduce, bank build): worker processes, default {DEFAULT_JOBS}; 0 means
 all cores. Results never depend on it.
 """
+EPILOG = EXIT_EPILOG + JOBS_EPILOG     # the top-level --help: every subcommand
+
+
+def shows_default(action: argparse.Action) -> bool:
+    """Say whether an option has a default worth printing (not unset, not a flag's False)."""
+    default = action.default
+    return bool(action.option_strings) and not (
+        default is None or default is False or default is argparse.SUPPRESS or default == [])
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keep the epilog's layout and show every option's default (``--help`` is the reference)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ''
+        if '%(default)' not in text and shows_default(action):
+            text += ' (default: %(default)s)'
+        return text
+
+
+def subparser_options(jobs: bool) -> dict:
+    """Return the ``add_parser`` keywords of a subcommand: the formatter and its epilog."""
+    return {'epilog': EXIT_EPILOG + (JOBS_EPILOG if jobs else ''),
+            'formatter_class': HelpFormatter}
 
 
 def _add_simulate(sub) -> None:
     sp = sub.add_parser('simulate', help="run the paper's simulated-user protocol",
-                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                        **subparser_options(jobs=True))
     sp.add_argument('--scenario', default='mobile-s', help='bundled name or scenario file')
     sp.add_argument('--method', choices=ALL_METHODS, default=DEFAULT_METHOD,
-                    help=f"learner (default {DEFAULT_METHOD}; 'regret' is the paper's)")
-    sp.add_argument('--runs', type=int, default=200)
-    sp.add_argument('--iterations', type=int, default=10)
-    sp.add_argument('--seed', type=int, default=0)
+                    help="learner and query selector ('regret' is the paper's)")
+    sp.add_argument('--runs', type=int, default=200, help='simulated users, one run each')
+    sp.add_argument('--iterations', type=int, default=10, help='questions per run')
+    sp.add_argument('--seed', type=int, default=0, help='base seed of every random stream')
     sp.add_argument('--out', help='write the JSON result here')
     sp.add_argument('--bank-size', type=int, help="|Omega| (default: the scenario's)")
     sp.add_argument('--p', type=float, help="the learner's p (default: the scenario's)")
     sp.add_argument('--form', choices=REGRET_FORMS, default=REGRET_FORMS[0],
-                    help='regret form: excess (default) or the paper-literal ratio')
-    sp.add_argument('--user-model', choices=USER_MODELS, default=USER_MODELS[0])
-    sp.add_argument('--temperature', type=float, default=1.0)
+                    help='regret form: excess or the paper-literal ratio')
+    sp.add_argument('--user-model', choices=USER_MODELS, default=USER_MODELS[0],
+                    help="the simulated users' choice model")
+    sp.add_argument('--temperature', type=float, default=1.0,
+                    help="the simulated users' noise T (logistic: P(A) = sigmoid(du / T))")
     sp.add_argument('--start-goal', type=int, help='use one start-goal pair for every run')
     _add_jobs(sp)
     sp.add_argument('--scheduler', metavar='ADDRESS', help=SCHEDULER_HELP)
@@ -73,34 +100,35 @@ def _add_simulate(sub) -> None:
 
 def _add_jobs(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--jobs', type=int, default=DEFAULT_JOBS,
-                        help=f'worker processes (default {DEFAULT_JOBS}; 0: all cores)')
+                        help='worker processes (0: all cores)')
 
 
 def _add_plan(sub) -> None:
     pp = sub.add_parser('plan', help='print the optimal path for given weights',
-                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                        **subparser_options(jobs=False))
     pp.add_argument('weights', nargs='*', metavar='WEIGHTS',
                     help="one per feature, comma- or space-separated ('0.1,0.2,1' or "
                          "'0.1 0.2 1'); put '--' first if the first one is negative")
     pp.add_argument('--weights', dest='weights_opt', metavar='W1,W2,...',
                     help='the old spelling of WEIGHTS, still accepted')
     pp.add_argument('--scenario', default='mobile-s', help='bundled name or scenario file')
-    pp.add_argument('--start-goal', type=int, default=0, help='start-goal pair (default 0)')
+    pp.add_argument('--start-goal', type=int, default=0, help='start-goal pair')
     pp.set_defaults(func=cmd_plan, parser=pp)
 
 
 def _add_compare(sub) -> None:
     mp = sub.add_parser('compare', help='compare two simulate result files per iteration',
-                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                        **subparser_options(jobs=False))
     mp.add_argument('first', metavar='FIRST', help='a simulate --out file')
     mp.add_argument('second', metavar='SECOND', help='another one')
-    mp.add_argument('--metric', default=METRICS[0], choices=METRICS)
+    mp.add_argument('--metric', default=METRICS[0], choices=METRICS,
+                    help='the per-run figure compared')
     mp.set_defaults(func=cmd_compare, parser=mp)
 
 
 def _add_reproduce(sub) -> None:
     rp = sub.add_parser('reproduce', help="run the paper's experiments and write a report",
-                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                        **subparser_options(jobs=True))
     rp.add_argument('--out', default='reports/reproduction', help='output folder')
     rp.add_argument('--quick', action='store_true', help='a small version (CI)')
     _add_jobs(rp)
@@ -123,7 +151,7 @@ def _add_bank(sub) -> None:
     bp = sub.add_parser('bank', help='build the cached pools and banks of a scenario')
     bsub = bp.add_subparsers(dest='bank_command', required=True)
     b = bsub.add_parser('build', help='build (or verify and load) the cached bank',
-                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                        **subparser_options(jobs=True))
     b.add_argument('scenarios', nargs='*', metavar='SCENARIO',
                    help='bundled names or scenario files')
     b.add_argument('--scenario', dest='scenario_opt', action='append', default=[],
@@ -136,7 +164,7 @@ def _add_bank(sub) -> None:
 
 def _add_check(sub) -> None:
     cp = sub.add_parser('check', help='validate a scenario and count its distinct paths',
-                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                        **subparser_options(jobs=False))
     cp.add_argument('scenario', nargs='?', metavar='FILE',
                     help='a scenario file (or a bundled name)')
     cp.add_argument('--scenario', dest='scenario_opt', metavar='FILE',
@@ -154,10 +182,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_plan(sub)
     _add_compare(sub)
     _add_reproduce(sub)
-    sub.add_parser('scenarios', help='list bundled scenarios').set_defaults(func=cmd_scenarios)
+    sub.add_parser('scenarios', help='list bundled scenarios',
+                   **subparser_options(jobs=False)).set_defaults(func=cmd_scenarios)
     _add_bank(sub)
     _add_check(sub)
-    add_render_parser(sub)                     # render: PNGs of queries and learned paths
+    add_render_parser(sub, **subparser_options(jobs=False))    # render: PNGs of queries
     return ap
 
 

@@ -1,5 +1,8 @@
 """``pref-learning render`` and the PNG drawing: queries and learned paths, bad input refused."""
 
+import subprocess
+import sys
+
 import matplotlib.image as mpimg
 import numpy as np
 from pref_learning_ros.cli import EXIT_INPUT, main
@@ -51,12 +54,39 @@ def test_render_driver_query_has_the_other_car(tmp_path):
     (['--versus', '1', '--learned', '1'], '--versus needs --weights'),
     (['--weights', '1,2'], 'must have 19 entries'),
     (['--weights', 'a,b'], 'must be numbers'),
-    (['--query', '0'], 'count from 1'),
+    (['--query', '0'], 'not in the session: it asks questions 1..10'),
+    (['--query', '99'], '--query 99 is not in the session'),
+    (['--learned', '11'], '--learned 11 is not in the session'),
+    (['--query', '12', '--iterations', '12', '--scenario', 'no-such-place'], 'unknown scenario'),
+    (['--query', '1', '--iterations', '0'], '--iterations must be >= 1'),
 ])
 def test_render_rejects_bad_input(tmp_path, capsys, argv, why):
     out = tmp_path / 'x.png'
     assert main(['render', '--out', str(out)] + argv) == EXIT_INPUT
     assert why in capsys.readouterr().err and not out.exists()
+
+
+def test_render_to_a_missing_folder_is_one_line_exit_3(tmp_path):
+    """The documented exit code and one line, no traceback, before any drawing."""
+    missing = tmp_path / 'nonexistent' / 'x.png'
+    proc = subprocess.run([sys.executable, '-m', 'pref_learning_ros', 'render', '--query', '3',
+                           '--out', str(missing)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == EXIT_INPUT
+    assert proc.stderr.startswith('pref-learning: error: cannot write ')
+    assert 'does not exist' in proc.stderr and proc.stderr.count('\n') == 1, proc.stderr
+
+
+def test_a_disk_error_while_writing_is_one_line_exit_3(tmp_path, capsys, monkeypatch):
+    import pref_learning_ros.display.render_cli as render_cli
+
+    def full(*args, **kwargs):
+        raise OSError(28, 'No space left on device')
+    monkeypatch.setattr(render_cli, 'render_learned', full)
+    out = tmp_path / 'x.png'
+    argv = ['render', '--weights', ','.join(['0.1'] * 18 + ['1']), '--out', str(out)]
+    assert main(argv) == EXIT_INPUT
+    err = capsys.readouterr().err
+    assert err == f'pref-learning: error: cannot write {out}: No space left on device\n'
 
 
 def test_render_needs_a_png_name(tmp_path, capsys):
@@ -88,3 +118,21 @@ def test_an_unknown_environment_is_drawn_around_its_paths(tmp_path):
     b = Path(poses=[[0, 0, 0], [0, 10, 0]], features=[2, 1])
     out = draw(scene, {'A': a.poses, 'B': b.poses}, str(tmp_path / 'c.png'))
     assert _has_colour(out, COLOURS['A']) > 50 and _has_colour(out, COLOURS['B']) > 50
+
+
+def test_a_scenario_with_a_cached_bank_says_so_and_shows_progress(capsys):
+    """The first Driver render builds its bank for minutes: a line first, a progress bar."""
+    from pref_learning_ros.display.render_cli import _prepare
+    calls = []
+
+    class Cached(type(load_scenario('mobile-s'))):
+        def prepare(self, jobs=1, progress=False):
+            calls.append(progress)
+
+    scen = load_scenario('mobile-s')
+    scen.__class__ = Cached
+    _prepare(scen)
+    assert calls == [True]
+    assert 'loading the cached trajectory pool and bank' in capsys.readouterr().err
+    _prepare(load_scenario('mobile-s'))                        # nothing cached: nothing said
+    assert capsys.readouterr().err == ''

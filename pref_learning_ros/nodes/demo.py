@@ -7,6 +7,11 @@ prints each query (what differs between A and B), the answer and the path error 
 the median time from an answer arriving at the learner to the next query being published. It
 then checks the session against the core's ``run_once`` with the same seed, stops the nodes
 (also on Ctrl-C) and exits 0 when everything went right.
+
+Exit codes (``EXIT_*``, as ``pref-learning``'s): 0 the session ran and matched the core run, 1
+it did not (a node exited early, no finished session within ``--timeout``, a mismatch), 2 a
+usage error, 3 an unknown or invalid scenario. Every wait watches the node processes: a node
+that ends early ends the demo at once, with its name and exit code.
 """
 
 from __future__ import annotations
@@ -20,6 +25,8 @@ from typing import Optional
 import numpy as np
 
 from .process_runner import node_env, NodeProcesses
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INPUT = 0, 1, 2, 3
 
 
 def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
@@ -40,7 +47,17 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
                          'colcon install/<pkg>/lib/<pkg>) instead of python -m')
     ap.add_argument('--think', type=float, default=0.0,
                     help="the simulated user's seconds before each answer")
-    return ap.parse_args(argv)
+    args = ap.parse_args(argv)
+    for name, low in (('iterations', 1), ('seed', 0), ('run', 0)):
+        if getattr(args, name) < low:
+            ap.error(f'--{name} must be >= {low}')
+    if not args.timeout > 0:
+        ap.error('--timeout must be > 0')
+    if not args.think >= 0:
+        ap.error('--think must be >= 0')
+    if args.domain_id is not None and not 0 <= args.domain_id <= 101:
+        ap.error('--domain-id must be in 0..101')
+    return args
 
 
 def wait_for_session(monitor, ex, nodes: NodeProcesses, end: float, timeout: float) -> bool:
@@ -57,10 +74,25 @@ def wait_for_session(monitor, ex, nodes: NodeProcesses, end: float, timeout: flo
                 monitor.show(final=True)
                 return True
         if nodes.any_exited():
-            print('[demo] a node exited early', file=sys.stderr)
+            print(f'[demo] error: {nodes.describe_exits()} before the session finished',
+                  file=sys.stderr)
             return False
-    print(f'[demo] no finished session within {timeout:g} s', file=sys.stderr)
+    print(f'[demo] error: no finished session within {timeout:g} s', file=sys.stderr)
     return False
+
+
+def wait_for_nodes(monitor, ex, nodes: NodeProcesses, end: float) -> bool:
+    """Spin until the monitor hears planner and learner; False if a node ends or time is up."""
+    while time.monotonic() < end and not monitor.ready():
+        ex.spin_once(timeout_sec=0.05)
+        if nodes.any_exited():
+            print(f'[demo] error: {nodes.describe_exits()} before the session started',
+                  file=sys.stderr)
+            return False
+    if not monitor.ready():
+        print('[demo] error: the planner and the learner were not heard within --timeout',
+              file=sys.stderr)
+    return monitor.ready()
 
 
 def run_session(args: argparse.Namespace, scen, pair: int, domain: int, env: dict):
@@ -88,11 +120,10 @@ def run_session(args: argparse.Namespace, scen, pair: int, domain: int, env: dic
     ok, interrupted = False, False
     end = time.monotonic() + args.timeout
     try:
-        while time.monotonic() < end and not monitor.ready():
-            ex.spin_once(timeout_sec=0.05)
-        nodes.start('user_proxy_node', {**common, 'mode': 'simulated', 'seed': args.seed,
-                                        'run': args.run, 'answer_delay': args.think})
-        ok = wait_for_session(monitor, ex, nodes, end, args.timeout)
+        if wait_for_nodes(monitor, ex, nodes, end):
+            nodes.start('user_proxy_node', {**common, 'mode': 'simulated', 'seed': args.seed,
+                                            'run': args.run, 'answer_delay': args.think})
+            ok = wait_for_session(monitor, ex, nodes, end, args.timeout)
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
         print('\n[demo] interrupted: stopping the nodes', flush=True)
@@ -138,8 +169,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
 
     from pref_learning_ros.environments import load_scenario
+    from pref_learning_ros.errors import ScenarioError
 
-    scen = load_scenario(args.scenario)
+    try:
+        scen = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f'demo: error: {exc}', file=sys.stderr)
+        return EXIT_INPUT
     pair = args.run % len(scen.start_goal_pairs)
     print(f'[demo] {scen.name}: start-goal pair {pair}, seed {args.seed}, run {args.run}, '
           f'{args.iterations} queries; ROS_DOMAIN_ID={domain}, localhost discovery',
@@ -147,10 +183,10 @@ def main(argv: Optional[list[str]] = None) -> int:
     monitor, ok, interrupted, codes = run_session(args, scen, pair, domain, env)
     clean = all(c == 0 for c in codes)
     if interrupted:
-        return 0 if clean else 1
+        return EXIT_OK if clean else EXIT_FAILED
     if not ok:
-        return 1
-    return 0 if compare_with_core(args, scen, monitor) and clean else 1
+        return EXIT_FAILED
+    return EXIT_OK if compare_with_core(args, scen, monitor) and clean else EXIT_FAILED
 
 
 if __name__ == '__main__':

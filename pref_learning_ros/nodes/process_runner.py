@@ -76,6 +76,15 @@ class NodeProcesses:
         """Say whether a node process has ended (they should run until stopped)."""
         return any(p.poll() is not None for p in self.procs)
 
+    def exited(self) -> list[tuple[str, int]]:
+        """Return ``(name, exit code)`` of every node process that has ended."""
+        return [(n, p.returncode) for n, p in zip(self.names, self.procs)
+                if p.poll() is not None]
+
+    def describe_exits(self) -> str:
+        """Say which node processes ended and how, e.g. ``learner_node exited with code 3``."""
+        return '; '.join(f'{n} exited with code {c}' for n, c in self.exited())
+
     def stop(self, timeout: float = 10.0, signalled: bool = False) -> list[Optional[int]]:
         """
         SIGINT every node (they shut down cleanly), then wait; kill only what hangs.
