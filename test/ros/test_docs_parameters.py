@@ -121,8 +121,8 @@ TABLES = [('planner', 'nodes.md', '**planner** (`config/planner.yaml`)'),
 
 
 @pytest.mark.parametrize('node, page, heading', TABLES)
-def test_every_declared_parameter_is_documented_with_type_and_default(declared, node, page,
-                                                                     heading):
+def test_every_declared_parameter_is_documented_with_type_and_default(
+        declared, node, page, heading):
     rows = table_rows(page, heading)
     params = declared[node]
     assert set(rows) == set(params), (
