@@ -39,7 +39,9 @@ VERSION = 2                          # the version this code writes
 READS = (1, 2)                       # 1: the plain session only; 2: robot-given pairs too
 ENV_FOLDER = 'PREF_LEARNING_STATE'
 _SESSION_NAME = re.compile(r'^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$')
-KINDS = ('answer', 'undo')                          # the plain session's commands
+# the plain session's commands; 'cancel' (a LearnPreference goal canceled at that query) is a
+# record only: replay ignores it, a resumed learner asks again
+KINDS = ('answer', 'undo', 'cancel')
 PAIR_KINDS = ('pair', 'pair_answer', 'pair_undo')   # robot-given pairs (version 2)
 _ANSWERS = ('answer', 'pair_answer')
 

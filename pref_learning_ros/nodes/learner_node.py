@@ -36,6 +36,7 @@ from .common import (declare_scenario_streams, describe, guarded, GuardedNode, L
 from .learner_answer import AnswerTaking
 from .learner_journal import must_resume, open_journal, resume
 from .learner_params import ANSWERS, declare_learner_parameters, REPLIES
+from .learner_services import add_interfaces
 from .learner_support import replay_history, RequestPlan, status_doc, waiting_reason
 from .nav_outputs import NavOutputs
 
@@ -96,6 +97,7 @@ class LearnerNode(AnswerTaking, GuardedNode):
         self.reply_sub = self.create_subscription(Float64MultiArray, 'planner/reply',
                                                   self.on_reply, REPLIES)
         self.answer_sub = self._answer_subscription()
+        self.typed = add_interfaces(self)   # ~/answer, ~/undo, ~/status, ~/learn, query/typed
         self.timer = self.create_timer(0.05, self.on_timer)
         self.heartbeat_timer = self.create_timer(cfg['heartbeat_period'], self.on_heartbeat)
         self.nav = None                     # map scenarios: Nav2 inputs and outputs
@@ -188,7 +190,8 @@ class LearnerNode(AnswerTaking, GuardedNode):
         if self.session is not None or self.failed:
             self.timer.cancel()
             return
-        present = self.request_pub.get_subscription_count() > 0
+        present = self.request_pub.get_subscription_count() > 0 or (
+            self.typed is not None and self.typed.planners_present())
         if present != self._planner_present:   # the planner timeout counts from the change
             self._planner_present, self._t_build = present, time.monotonic()
         if not present:
@@ -201,6 +204,8 @@ class LearnerNode(AnswerTaking, GuardedNode):
         for rid in due:
             self.request_pub.publish(encode_request(rid, self.weights[self.requests[rid]],
                                                     self.names))
+            if self.typed is not None:                   # planner_services, if any
+                self.typed.request(rid, self.weights[self.requests[rid]])
 
     @guarded('planner reply')
     @trusted('planner/reply', 'trusted_planners', 'planner reply')
@@ -210,6 +215,10 @@ class LearnerNode(AnswerTaking, GuardedNode):
         except ValueError as exc:
             self._reject('planner reply', str(exc))
             return
+        self.take_reply(reply)
+
+    def take_reply(self, reply: Any) -> None:
+        """Take a decoded planner reply (topic or ComputePaths service): first one wins."""
         if reply.request_id not in self.requests:
             return                              # another learner's request: not ours
         if self.planner_name and reply.planner != self.planner_name:
@@ -282,6 +291,8 @@ class LearnerNode(AnswerTaking, GuardedNode):
         self.path_b_pub.publish(path_to_msg(pb, stamp, self.frame_id))
         self.features_pub.publish(matrix_to_msg([pa.features, pb.features], self.names,
                                                 f'query {q_id}'))
+        if self.typed is not None:
+            self.typed.on_query(pa, pb, q_id, stamp)
         self.summary_pub.publish(query_summary(
             q_id, self.session.iteration, self.max_iterations, self.names, pa.features,
             pb.features, answer_topic=self.answer_sub.topic_name, stamp=stamp_to_sec(stamp)))

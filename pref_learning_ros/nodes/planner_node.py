@@ -23,6 +23,7 @@ from std_msgs.msg import Float64MultiArray, String
 
 from .common import describe, guarded, GuardedNode, LATCHED, run_node, trusted, VOLATILE
 from .nav_outputs import MapInput
+from .planner_service import add_planner_service
 
 
 class PlannerNode(GuardedNode):
@@ -75,6 +76,7 @@ class PlannerNode(GuardedNode):
         self.pair = int(pair)
         if self.scenario.environment == 'map':      # a live map (and zone mask) rebuilds it
             self.map_input = MapInput(self, self.scenario, self._on_map, self._reject)
+        self.compute_paths = add_planner_service(self)     # ~/compute_paths, typed
         self._status(event='ready')
         self.get_logger().info(f'planning on {self.scenario.name} pair {pair} '
                                f'({self.scenario.dim} features)')
