@@ -80,7 +80,7 @@ def plan_request(request_id: str, weights: np.ndarray, names: Sequence[str]) -> 
 def request_weights(msg: Any, names: Sequence[str]) -> np.ndarray:
     """Return the weight matrix of a ``PlanRequest``; ``ValueError`` when it does not fit."""
     if list(msg.feature_names) != list(names):
-        raise ValueError(f'feature names {list(msg.feature_names)} are not this planner\'s '
+        raise ValueError(f"feature names {list(msg.feature_names)} are not this planner's "
                          f'{list(names)}')
     w = np.asarray(msg.weights, dtype=float)
     if msg.rows < 1 or w.size != msg.rows * len(names):

@@ -41,7 +41,8 @@ BUILD_REQUIREMENTS = [
     'ros-jazzy-ament-cmake-include-directories', 'ros-jazzy-rosidl-core-generators',
     'ros-jazzy-ament-cmake-ros', 'ros-jazzy-ament-cmake-gmock', 'ros-jazzy-ament-cmake-gtest',
     'ros-jazzy-ament-cmake-pytest', 'ros-jazzy-python-cmake-module', 'ros-jazzy-action-msgs',
-    'ros-jazzy-common-interfaces', 'ros-jazzy-rmw-fastrtps-cpp', 'catkin_pkg', 'empy', 'lark', 'numpy',
+    'ros-jazzy-common-interfaces', 'ros-jazzy-rmw-fastrtps-cpp', 'catkin_pkg', 'empy', 'lark',
+    'numpy',
 ]
 PY_INCLUDE = re.compile(r'/opt/python/cp\d+-cp\d+/include/python\d+\.\d+')
 NP_INCLUDE = re.compile(r'/opt/python/cp\d+-cp\d+/lib/python\d+\.\d+/site-packages/numpy/'

@@ -43,7 +43,7 @@ def test_a_missing_tool_is_one_line(tmp_path, monkeypatch):
 
 
 def test_a_failed_step_names_the_problem_and_the_log():
-    log = 'CMake Warning: x\nModuleNotFoundError: No module named \'catkin_pkg\'\nmore\n'
+    log = "CMake Warning: x\nModuleNotFoundError: No module named 'catkin_pkg'\nmore\n"
     assert bi._first_problem(log) == "ModuleNotFoundError: No module named 'catkin_pkg'"
     assert bi._first_problem('') == 'no output'
 
@@ -59,8 +59,21 @@ def test_hash_changes_with_the_sources(tmp_path, monkeypatch):
     assert bi.source_hash(src) != h1
 
 
-def test_a_second_setup_does_not_rebuild():
-    prefix = Path(sys.prefix)
-    if not (prefix / '.interfaces_installed').is_file():
-        pytest.skip('the interfaces were not built into this venv')
-    assert bi.build(prefix) == 'pref_learning_interfaces: up to date'
+def test_a_second_setup_does_not_rebuild(tmp_path, monkeypatch):
+    def no_command(*args, **kwargs):
+        raise AssertionError('a cached build ran a command')
+
+    monkeypatch.setattr(bi, '_run', no_command)
+    (tmp_path / '.interfaces_installed').write_text(bi.source_hash() + '\n')
+    monkeypatch.setattr(bi, 'importable', lambda prefix: True)
+    assert bi.build(tmp_path) == 'pref_learning_interfaces: up to date'
+    monkeypatch.setattr(bi, 'importable', lambda prefix: False)   # stamp but no package
+    with pytest.raises(AssertionError, match='a cached build ran a command'):
+        bi.build(tmp_path)
+
+
+def test_this_venv_holds_the_built_interfaces():
+    stamp = Path(sys.prefix) / '.interfaces_installed'
+    if not stamp.is_file() or stamp.read_text().strip() != bi.source_hash():
+        pytest.skip('this venv holds no build of these interface sources: ./run setup builds it')
+    assert bi.importable(Path(sys.prefix))

@@ -53,7 +53,7 @@ class LearnAction:
         if node.failed:
             return f'the learner failed: {node.failed}'
         if goal.max_questions > node.max_iterations:
-            return (f'max_questions {goal.max_questions} is above the learner\'s '
+            return (f"max_questions {goal.max_questions} is above the learner's "
                     f'max_iterations {node.max_iterations}')
         if goal.use_start_goal:
             return ('start and goal in the goal are not taken yet: give them on initialpose '

@@ -1,6 +1,8 @@
 """
-The learner's typed interfaces: ``~/answer``, ``~/undo``, ``~/status``, ``query/typed``, the
-planner as a service, and (``learner_action``) the ``LearnPreference`` action ``~/learn``.
+The learner's typed interfaces: services, the typed query topic, the planner as a service.
+
+``~/answer``, ``~/undo``, ``~/status``, ``query/typed``, ``planner_services`` here; the
+``LearnPreference`` action ``~/learn`` in ``learner_action``.
 
 Everything here sits beside the std_msgs topics, which stay the design's contract: an answer
 through ``~/answer`` or ``~/undo`` goes through the same ``LearnerNode.take_answer`` as a
@@ -137,4 +139,3 @@ def add_interfaces(node: Any) -> Optional[LearnerInterfaces]:
         node.get_logger().warning(typed.MISSING)
         return None
     return LearnerInterfaces(node)
-

@@ -14,7 +14,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 pytest.importorskip('pref_learning_interfaces')
-from action_msgs.msg import GoalStatus  # noqa: E402
+from action_msgs.msg import GoalStatus  # noqa: E402, I100
 from msg_adapters import typed  # noqa: E402
 from pref_learning_interfaces.action import LearnPreference  # noqa: E402
 from pref_learning_interfaces.msg import Query  # noqa: E402
@@ -184,7 +184,7 @@ def test_cancel_ends_the_session_journals_it_and_a_second_goal_is_rejected(graph
 def test_goal_above_the_budget_is_rejected(graph):
     learner, c = start(graph, iterations=3)
     assert not c.send_goal(max_questions=4).accepted
-    assert 'max_questions 4 is above the learner\'s max_iterations 3' in learner._last
+    assert "max_questions 4 is above the learner's max_iterations 3" in learner._last
 
 
 class OwnPlanner(Node):
