@@ -36,6 +36,17 @@ class MapCase:
     lattice: MapLattice
     pairs: list
     inflation: Inflation
+    _turn_free: Optional[MapLattice] = None
+
+    @property
+    def turn_free(self) -> MapLattice:
+        """Return the same lattice with turns in place free: what a mask can price."""
+        if self._turn_free is None:
+            lat = self.lattice
+            self._turn_free = MapLattice(lat.grid, lat.zone_of, lat.feature_names[:-1],
+                                         lat.step, lat.robot_radius, lat.headings, lat.speed,
+                                         rotation_time=1e-3)   # turns all but free
+        return self._turn_free
 
 
 def aisles_map(folder: Path, racks: int = 4, aisle: float = 2.4, depth: float = 1.0,
@@ -88,7 +99,9 @@ class Result:
     """One case: the reference path's learned cost relative to ``preferred_plan``, and more."""
 
     rel: float                  # reference path cost / preferred_plan cost - 1 (mask)
+    rel_free: float             # the same against the lattice's optimum with turns free
     rel_old: float              # the same with the previous absolute-rate encoding
+    rel_old_free: float         # the previous encoding against the turn-free optimum
     saturated: float            # share of safe cells whose rate the mask caps
     clear_new: float            # min clearance (m) of the path over cells where the mask is 0
     clear_none: float           # min clearance of the path planned with no mask at all
@@ -101,15 +114,21 @@ def _cell(lat: MapLattice, xy) -> tuple[int, int]:
     return int(mx), int(my)
 
 
+def _driving_cost(path, w: np.ndarray, speed: float) -> float:
+    """Return a lattice path's learned cost without its turns in place (masks cannot say them)."""
+    length = float(np.sum(np.hypot(*np.diff(path.poses[:, :2], axis=0).T)))
+    return float(path.features[:-1] @ w[:-1] + length / speed * w[-1])
+
+
 def check_case(case: MapCase, pair: int, w: np.ndarray, planner: str,
                base: Optional[np.ndarray] = None, plain: Optional[np.ndarray] = None) -> Result:
     """Run one (map, pair, weights, planner) case; ``base``/``plain`` may be passed in cached."""
     lat, (start, goal) = case.lattice, case.pairs[pair]
     g = lat.grid
     res = g.resolution
-    pref = MapPlanner(lat, start, goal).optimal_path(w)
-    length = float(np.sum(np.hypot(*np.diff(pref.poses[:, :2], axis=0).T)))
-    pref_cost = float(pref.features[:-1] @ w[:-1] + length / lat.speed * w[-1])
+    pref_cost = _driving_cost(MapPlanner(lat, start, goal).optimal_path(w), w, lat.speed)
+    free_cost = _driving_cost(MapPlanner(case.turn_free, start, goal).optimal_path(w), w,
+                              lat.speed)
     zone_w = np.concatenate([w[:-1], [0.0]])
     rate = zone_w[lat.zone_of] + w[-1] / lat.speed
     if base is None:
@@ -125,8 +144,9 @@ def check_case(case: MapCase, pair: int, w: np.ndarray, planner: str,
     d = clearance(g.blocked, res)
     zero = mask[cells[:, 1], cells[:, 0]] == 0
     clear_new = float(d[cells[zero, 1], cells[zero, 0]].min()) if zero.any() else np.inf
-    return Result(learned_cost(cells, rate, res) / pref_cost - 1,
-                  learned_cost(old, rate, res) / pref_cost - 1,
+    ref_cost, old_cost = learned_cost(cells, rate, res), learned_cost(old, rate, res)
+    return Result(ref_cost / pref_cost - 1, ref_cost / free_cost - 1,
+                  old_cost / pref_cost - 1, old_cost / free_cost - 1,
                   saturated_share(lat, w, costs), clear_new,
                   float(d[plain[:, 1], plain[:, 0]].min()),
                   float(d[old[:, 1], old[:, 0]].min()),

@@ -336,7 +336,7 @@ class NavOutputs:
         mx, my = scen.grid.world_to_cell(x, y)
         zone = scen.zone_of[my, mx]
         centres = [np.column_stack([x[zone == k], y[zone == k]]) for k in range(lat.dim - 1)]
-        markers = zone_markers(centres, scen.zone_names, est[:-1], lat.step, self.frame_id,
+        markers = zone_markers(centres, scen.labels, est[:-1], lat.step, self.frame_id,
                                stamp)
         if self._query_paths is not None:
             markers += query_markers(self._query_paths[0].poses, self._query_paths[1].poses,
