@@ -67,7 +67,7 @@ def main() -> None:
     mask, low = preference_mask(scen.map_lattice, learner.estimate(), scen.mask_costs)
     fig, ax = plt.subplots(figsize=(9, 5.6))
     im = ax.imshow(np.ma.masked_less(mask.astype(float), 0), cmap='viridis', origin='lower',
-                   extent=ext, vmin=0, vmax=99)
+                   extent=ext, vmin=0, vmax=max(int(mask.max()), 1))   # 99 at most
     ax.set_facecolor('#444444')
     fig.colorbar(im, ax=ax, label=f'mask value (0 = the cheapest rate, {low:.3g} per metre; '
                  f'{scen.mask_costs.planner})')
