@@ -8,6 +8,7 @@ import msg_adapters.nav as nav
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.environments import load_scenario
+from pref_learning_ros.environments.map.mapfile import GridMap
 from pref_learning_ros.environments.map.mask import MASK_MAX
 from pref_learning_ros.nodes.common import LATCHED
 from pref_learning_ros.nodes.learner_node import LearnerNode
@@ -187,3 +188,25 @@ def test_an_mh_method_refuses_to_start_on_a_map(graph, tmp_path):
               Parameter('method', value='entropy')]
     with pytest.raises(ValueError, match="method 'entropy' learns from MH samples"):
         graph.add(LearnerNode, parameter_overrides=params)
+
+
+def test_a_cropped_live_map_is_taken_for_a_polygon_scenario(graph, tmp_path):
+    """Polygons are metres: they are drawn again on a live map of another geometry."""
+    path = scenario_file(tmp_path)
+    doc = yaml.safe_load(path.read_text())
+    doc['zones'] = {'polygons': [{'name': 'west', 'points': [[-0.9, 0.6], [-0.3, 0.6],
+                                                             [-0.3, 1.4], [-0.9, 1.4]]}]}
+    path.write_text(yaml.safe_dump(doc))
+    scen = load_scenario(path)
+    served = graph.add(Probe, topics={}, name='map_server')
+    map_pub = served.publisher('map', OccupancyGrid, LATCHED)
+    cropped = GridMap(scen.grid.values[:, :58].copy(), scen.grid.resolution, scen.grid.origin)
+    map_pub.publish(nav.gridmap_to_msg(cropped.values, cropped, 'map'))
+    planner = graph.add(PlannerNode, parameter_overrides=[Parameter('scenario', value=str(path))])
+    probe = graph.add(Probe, topics={'planner/status': String})
+    assert graph.spin_until(lambda: _events(probe, 'planner/status', 'map')
+                            or _events(probe, 'planner/status', 'rejected'), timeout=20)
+    assert not _events(probe, 'planner/status', 'rejected')   # no "serve a zone mask"
+    assert 'map 58x41' in _events(probe, 'planner/status', 'map')[-1]['map']
+    assert planner.scenario.zone_of.shape == (41, 58)
+    assert (planner.scenario.zone_of == 0).sum() == (scen.zone_of == 0).sum()
