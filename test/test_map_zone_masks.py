@@ -67,7 +67,8 @@ def test_mask_refusals_name_the_file_the_value_and_the_zone(tmp_path):
                              'ranges': [{'name': 'b', 'mask': [45, 55]}]})
     with pytest.raises(ScenarioError, match='filter_values needs the filter'):
         _scenario(tmp_path, {'mask': mask, 'filter_values': {50: 'slow'}})
-    with pytest.raises(ScenarioError, match="speed.yaml: zone 'walls' covers no free cell"):
+    with pytest.raises(ScenarioError, match=r"speed.yaml: zone 'walls' \(mask value 100\) "
+                                            'covers no free cell'):
         _scenario(tmp_path, {'mask': mask, 'values': {50: 'slow', 20: 'medium', 100: 'walls'}})
     with pytest.raises(ScenarioError, match='filter type 9 is not one of'):
         _scenario(tmp_path, {'mask': mask, 'filter': {'type': 9}, 'values': {50: 'x'}})

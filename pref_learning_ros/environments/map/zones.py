@@ -45,9 +45,11 @@ class _Collect:
         self.cells: dict[str, np.ndarray] = {}
         self.where: dict[str, str] = {}
         self.labels: dict[str, str] = {}
+        self.what: dict[str, str] = {}       # how the zone was selected, for messages
         self.obstacles = np.zeros(grid.values.shape, dtype=bool)
 
-    def add(self, name: str, cells: np.ndarray, where: str, label: Optional[str] = None) -> None:
+    def add(self, name: str, cells: np.ndarray, where: str, label: Optional[str] = None,
+            what: str = '') -> None:
         for other, have in self.cells.items():
             clash = have & cells & self.free
             if other != name and np.any(clash):
@@ -56,6 +58,8 @@ class _Collect:
                                     'cells')
         self.cells[name] = self.cells.get(name, np.zeros(cells.shape, dtype=bool)) | cells
         self.where.setdefault(name, where)
+        if what:
+            self.what[name] = ', '.join(x for x in (self.what.get(name), what) if x)
         if label is not None:
             if self.labels.get(name, label) != label:
                 raise ScenarioError(f'{where}: zone {name!r} has two labels, '
@@ -72,8 +76,9 @@ class _Collect:
             cells = self.cells[name]
             zone_of[cells & (zone_of < 0)] = k
             if not np.any(cells & usable):
-                raise ScenarioError(f'{self.where[name]}: zone {name!r} covers no free cell of '
-                                    'the map')
+                how = f' ({self.what[name]})' if self.what.get(name) else ''
+                raise ScenarioError(f'{self.where[name]}: zone {name!r}{how} covers no free cell '
+                                    'of the map')
         return Zones(zone_of, names, tuple(self.labels.get(n, n) for n in names),
                      self.obstacles & self.free)
 
@@ -94,7 +99,8 @@ def add_mask(col: _Collect, mask: GridMap, rules: MaskZones, where: Optional[str
     cells, obstacles = rules.apply(mask.values, col.free, w)
     labels = rules.labels()
     for name, hit in cells.items():
-        col.add(name, hit, w, labels.get(name))
+        what = ', '.join(r.text for r in rules.rules if r.name == name)
+        col.add(name, hit, w, labels.get(name), what)
     col.obstacles |= obstacles
 
 
