@@ -17,8 +17,10 @@ from typing import Any, Optional
 import uuid
 
 from msg_adapters import (decode_reply, empty_path, encode_request, matrix_to_msg, parse_answer,
-                          parse_history, path_to_msg, query_summary, stamp_to_sec,
+                          parse_history, query_summary, stamp_to_sec,
                           status_line)
+from msg_adapters.path_bytes import path_to_bytes
+from msg_adapters.paths import stamp_to_ns
 from nav_msgs.msg import Path as PathMsg
 from pref_learning_ros.core.bank import Bank
 from pref_learning_ros.core.journal import entry_of, JournalError
@@ -287,8 +289,9 @@ class LearnerNode(AnswerTaking, GuardedNode):
 
     def _publish_pair(self, pa: Path, pb: Path, q_id: int) -> None:
         stamp = self.get_clock().now().to_msg()
-        self.path_a_pub.publish(path_to_msg(pa, stamp, self.frame_id))
-        self.path_b_pub.publish(path_to_msg(pb, stamp, self.frame_id))
+        ns = stamp_to_ns(stamp)               # CDR bytes built with array ops: path_bytes.py
+        self.path_a_pub.publish(path_to_bytes(pa, ns, self.frame_id))
+        self.path_b_pub.publish(path_to_bytes(pb, ns, self.frame_id))
         self.features_pub.publish(matrix_to_msg([pa.features, pb.features], self.names,
                                                 f'query {q_id}'))
         if self.typed is not None:

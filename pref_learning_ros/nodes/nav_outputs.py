@@ -29,7 +29,8 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from msg_adapters.markers import (marker_array, query_markers, start_goal_markers,
                                   zone_markers)
 from msg_adapters.nav import check_frame, gridmap_to_msg, occupancy_to_gridmap, pose_xy_yaw
-from msg_adapters.paths import path_to_msg
+from msg_adapters.path_bytes import path_to_bytes
+from msg_adapters.paths import stamp_to_ns
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.core.bank import Bank
@@ -125,6 +126,7 @@ class NavOutputs:
         self.refused: Optional[str] = None         # they did not fit: no pair opens any more
         self.last_ack: Optional[str] = None        # the last pair command applied, as status ack
         self._unshown = False                      # restored pairs: show the query on on_session
+        self._planner: Optional[tuple] = None     # ((map, start, goal), its planner)
 
     @property
     def scenario(self) -> MapScenario:
@@ -319,13 +321,20 @@ class NavOutputs:
         scen, stamp = self.scenario, self.node.get_clock().now().to_msg()
         try:
             mask, _ = preference_mask(scen.map_lattice, self._estimate, scen.mask_costs)
-            plan = scen.planner_for(self.start, self.goal).optimal_path(self._estimate)
+            plan = self.planner().optimal_path(self._estimate)
         except ValueError as exc:
             self._rejected('estimate', str(exc))
             return
         self.mask_pub.publish(gridmap_to_msg(mask, scen.grid, self.frame_id, stamp))
-        self.plan_pub.publish(path_to_msg(plan, stamp, self.frame_id))
+        self.plan_pub.publish(path_to_bytes(plan, stamp_to_ns(stamp), self.frame_id))
         self._publish_markers()
+
+    def planner(self):
+        """Return the planner of the current map and pair (kept while both stay the same)."""
+        key = (id(self.scenario), self.start, self.goal)
+        if self._planner is None or self._planner[0] != key:
+            self._planner = (key, self.scenario.planner_for(self.start, self.goal))
+        return self._planner[1]
 
     def _publish_markers(self) -> None:
         scen, stamp = self.scenario, self.node.get_clock().now().to_msg()

@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 from pref_learning_ros.environments.map.mapfile import GridMap
+from pref_learning_ros.environments.map.search import search
 from scipy.ndimage import distance_transform_edt
 
 DIRECTIONS = {
@@ -149,8 +150,39 @@ class MapLattice:
         self.indices = self.edge_dst.astype(np.int32)
         self._keys = self.edge_src * self.n_states + self.edge_dst     # sorted: (src, dst)
         f = np.ascontiguousarray(self.edge_features)   # distinct rows, via one byte string each
-        rows = np.unique(f.view(np.dtype((np.void, f.itemsize * f.shape[1]))).ravel())
+        rows, self.edge_row = np.unique(f.view(np.dtype((np.void, f.itemsize * f.shape[1])))
+                                        .ravel(), return_inverse=True)
         self.distinct_features = rows.view(f.dtype).reshape(-1, f.shape[1])
+        self.edge_features = f
+        node = self.edge_src // self.headings, self.edge_dst // self.headings
+        fwd = np.nonzero(node[0] != node[1])[0]        # the node graph: forward moves only
+        fwd = fwd[np.argsort(node[1][fwd], kind='stable')]
+        n_nodes = int(self.free_nodes.shape[0])
+        self.node_graph = (np.searchsorted(node[1][fwd], np.arange(n_nodes + 1)).astype(np.int32),
+                           node[0][fwd].astype(np.int32), fwd)   # by destination: reversed
+        self._reverse = None
+
+    def edge_costs(self, w: np.ndarray) -> np.ndarray:
+        """Return every edge's cost ``features · w`` (through the distinct feature rows)."""
+        return (self.distinct_features @ np.asarray(w, float))[self.edge_row]
+
+    def turning_to(self, node: int) -> np.ndarray:
+        """
+        Return each state's least turning time (seconds) to any state of ``node`` (inf: none).
+
+        Weight-free: forward moves cost nothing here. Every path from a state to ``node`` turns
+        at least this long, so it costs at least ``w_time`` times this in its turns.
+        """
+        if self._reverse is None:                 # edges by destination: the reversed graph
+            order = np.argsort(self.edge_dst, kind='stable')
+            ptr = np.searchsorted(self.edge_dst[order], np.arange(self.n_states + 1))
+            self._reverse = (ptr.astype(np.int32), self.edge_src[order].astype(np.int32), order)
+        ptr, src, order = self._reverse
+        turn = np.where(self.edge_src // self.headings == self.edge_dst // self.headings,
+                        self.edge_features[:, -1], 0.0)
+        goals = int(node) * self.headings + np.arange(self.headings)
+        g, _, _ = search(ptr, src, turn[order], np.zeros(self.n_states), goals)
+        return g
 
     @property
     def n_edges(self) -> int:

@@ -8,6 +8,7 @@ to the scenario file. Every problem is reported as a ``ScenarioError`` naming th
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import os
 from typing import Optional
 
 import numpy as np
@@ -19,6 +20,8 @@ from pref_learning_ros.environments.map.mask import PlannerCosts
 from pref_learning_ros.environments.map.planner import MapPlanner
 from pref_learning_ros.environments.map.zones import ZoneSpec
 from pref_learning_ros.errors import ScenarioError
+
+PLAN_THREADS = min(2, os.cpu_count() or 1)     # threads planning Ω of a pair (nogil search)
 
 
 @dataclass(frozen=True)
@@ -88,7 +91,8 @@ class MapScenario(Scenario):
     def planner_for(self, start: tuple[float, float, float], goal: tuple[float, float]
                     ) -> MapPlanner:
         """Return a planner between any start pose and goal (``ValueError`` with a reason)."""
-        return MapPlanner(self.map_lattice, start, goal, self.robot.path_spacing)
+        return MapPlanner(self.map_lattice, start, goal, self.robot.path_spacing,
+                          jobs=PLAN_THREADS)
 
     def with_grid(self, grid: GridMap, zone_of: Optional[np.ndarray] = None,
                   live_mask: Optional[GridMap] = None) -> 'MapScenario':
