@@ -30,3 +30,19 @@ def test_params_file_applies_under_a_namespace(graph, tmp_path, node, file, chan
     assert n.get_namespace() == '/robot1'
     for name, value in {**shipped, **changes}.items():
         assert n.get_parameter(name).value == value, name
+
+
+@pytest.mark.parametrize('namespace', ['/robot1', '/'])
+def test_the_nav2_filter_snippet_reaches_its_nodes_in_any_namespace(graph, namespace):
+    """The costmap_filter_info_server and its lifecycle manager get the snippet's values."""
+    from rclpy.node import Node
+    doc = yaml.safe_load((CONFIG / 'nav2_preference_filter.yaml').read_text())
+    args = ['--ros-args', '--params-file', str(CONFIG / 'nav2_preference_filter.yaml'),
+            '-r', f'__ns:={namespace}', '-p', 'use_sim_time:=true']
+    for name in ('costmap_filter_info_server', 'lifecycle_manager_filters'):
+        n = graph.add(Node, node_name=name, cli_args=args,
+                      automatically_declare_parameters_from_overrides=True)
+        assert n.get_fully_qualified_name() == f'{namespace.rstrip("/")}/{name}'
+        for key, value in doc[f'/**/{name}']['ros__parameters'].items():
+            assert n.get_parameter(key).value == value, (name, key)
+        assert n.get_parameter('use_sim_time').value is True      # the launch's, not the file's
