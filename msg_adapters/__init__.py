@@ -16,15 +16,16 @@ from .paths import (empty_path, msg_to_path, msg_to_poses, path_to_msg, quaterni
                     sec_to_stamp, stamp_to_sec, yaw_from_quaternion)
 from .planning import (decode_reply, decode_request, encode_error, encode_reply, encode_request,
                        PlanReply, PlanRequest, request_label_id)
-from .query import (answer_command, parse_summary, query_id_of, query_summary, rejection_hint,
-                    status_line, summary_agrees)
+from .query import (answer_command, parse_status, parse_summary, query_id_of, query_summary,
+                    rejection_hint, status_line, summary_agrees)
 
 __all__ = [
     'ANSWER_GRAMMAR', 'Answer', 'CHOICE_OF_WORD', 'GridInfo', 'PlanReply', 'PlanRequest',
     'HistoryError', 'answer_command', 'check_text', 'decode_reply', 'empty_path', 'decode_request',
     'encode_error', 'encode_reply', 'encode_request', 'get_index', 'grid_info', 'grid_to_msg',
     'map_to_world', 'matrix_to_msg', 'msg_to_grid', 'msg_to_matrix', 'msg_to_path', 'msg_to_poses',
-    'parse_answer', 'parse_history', 'parse_summary', 'path_to_msg', 'quaternion_from_yaw',
+    'parse_answer', 'parse_history', 'parse_status', 'parse_summary', 'path_to_msg',
+    'quaternion_from_yaw',
     'query_id_of', 'query_summary', 'summary_agrees', 'rejection_hint', 'request_label_id',
     'sec_to_stamp', 'stamp_to_sec', 'status_line', 'world_to_map', 'yaw_from_quaternion',
 ]

@@ -7,6 +7,11 @@ one hostile message costs at most linear time in a bounded size (``docs/threat-m
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
+import yaml
+
 # query/answer: a whole answer such as '123456 undo' fits many times over
 MAX_ANSWER_CHARS = 64
 # query ids: at most this many decimal digits (an int64 holds 18)
@@ -28,6 +33,15 @@ MAX_GRID_CELLS = 16_000_000
 # query/summary YAML text, and how deeply its [ ] / { } may nest
 MAX_SUMMARY_CHARS = 16_384
 MAX_YAML_DEPTH = 8
+# query/status YAML text (its answer string grows one letter per answer)
+MAX_STATUS_CHARS = 262_144
+# integers read from YAML: beyond this a float conversion loses digits (or overflows)
+MAX_YAML_INT = 2**53
+# map-frame coordinates of a pose or a map origin, in metres (a 10,000 km square): beyond, a
+# position divided by a planning cell overflows to infinity
+MAX_COORD_M = 1e7
+# how far a pose's quaternion may be from unit length (RViz, AMCL and Nav2 send unit ones)
+QUATERNION_TOL = 0.01
 # frame ids and other short names
 MAX_NAME_CHARS = 256
 
@@ -60,13 +74,99 @@ def check_count(count: int, what: str, cap: int) -> int:
     return n
 
 
-def nesting_depth(text: str) -> int:
-    """Return the deepest nesting of ``[`` / ``{`` in ``text`` (one pass; quotes ignored)."""
-    depth = deepest = 0
-    for c in text:
-        if c in '[{':
-            depth += 1
-            deepest = max(deepest, depth)
-        elif c in ']}':
-            depth = max(0, depth - 1)
-    return deepest
+class _BoundedLoader(yaml.SafeLoader):
+    """
+    ``SafeLoader`` that refuses aliases (YAML bombs) and collections nested too deeply.
+
+    Flow nesting (``[`` / ``{``) is refused by the scanner itself, as it opens the level one
+    too deep: PyYAML's scanner looks ahead over every open flow level, so ``'[' * n`` costs
+    quadratic time (0.7 s for 20,000) if it is left to the composer. Block nesting is refused
+    by the composer before it recurses.
+    """
+
+    max_depth = MAX_YAML_DEPTH
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def fetch_flow_collection_start(self, token_class: Any) -> None:
+        if self.flow_level >= self.max_depth:
+            raise yaml.YAMLError(f'nests deeper than {self.max_depth} levels')
+        super().fetch_flow_collection_start(token_class)
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            raise yaml.YAMLError('aliases (*name) are not accepted')
+        nested = self.check_event(yaml.SequenceStartEvent, yaml.MappingStartEvent)
+        self._depth += nested
+        try:
+            if self._depth > self.max_depth:
+                raise yaml.YAMLError(f'nests deeper than {self.max_depth} levels')
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= nested
+
+
+def _check_plain(value: Any, what: str, depth: int = 0) -> None:
+    """Raise ``ValueError`` unless ``value`` is JSON-like with finite, bounded numbers."""
+    if value is None or isinstance(value, (bool, str)):
+        return
+    if isinstance(value, int):
+        if abs(value) > MAX_YAML_INT:
+            raise ValueError(f'{what} holds an integer beyond +-2**53')
+    elif isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f'{what} holds a non-finite number ({value})')
+    elif isinstance(value, list):
+        for v in value:
+            _check_plain(v, what, depth + 1)
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise ValueError(f'{what} has a key that is not text: {k!r:.40}')
+            _check_plain(v, what, depth + 1)
+    else:
+        raise ValueError(f'{what} holds a {type(value).__name__}, not plain YAML data')
+
+
+def read_yaml(text: Any, what: str, max_chars: int, max_depth: int = MAX_YAML_DEPTH) -> Any:
+    """
+    Return the YAML document in ``text``, read within bounds; ``ValueError`` says what is wrong.
+
+    The text is capped at ``max_chars`` (control characters but newlines and tabs refused)
+    before the parser sees it; aliases and collections nested deeper than ``max_depth`` are
+    refused while composing, so neither a YAML bomb nor ``'[' * 20000`` costs more than one
+    linear pass. The result holds only text, booleans, null, lists, mappings with text keys,
+    integers within +-2**53 and finite floats: what JSON can carry (no ``.inf``, no dates).
+    """
+    text = check_text(text, what, max_chars, multiline=True)
+    loader = _BoundedLoader(text)
+    loader.max_depth = max_depth
+    try:
+        doc = loader.get_single_data()
+    except (yaml.YAMLError, ValueError, RecursionError, OverflowError) as exc:
+        raise ValueError(f"{what} is not YAML: {' '.join(str(exc).split())[:200]}") from None
+    finally:
+        loader.dispose()
+    _check_plain(doc, what)
+    return doc
+
+
+def bounded_int(value: Any, what: str, lo: int = 0, hi: int = MAX_YAML_INT) -> int:
+    """Return ``value`` if it is an int (not a bool) in ``lo..hi``; ``ValueError`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f'{what} must be an integer, got {value!r:.40}')
+    if not lo <= value <= hi:
+        raise ValueError(f'{what} is {value}, not in {lo}..{hi}')
+    return value
+
+
+def finite_float(value: Any, what: str) -> float:
+    """Return ``value`` as a float if it is a finite number (not a bool); ``ValueError``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f'{what} must be a number, got {value!r:.40}')
+    out = float(value)
+    if not math.isfinite(out):
+        raise ValueError(f'{what} must be finite, got {out}')
+    return out

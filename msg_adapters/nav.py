@@ -16,6 +16,7 @@ from nav_msgs.msg import OccupancyGrid
 import numpy as np
 from pref_learning_ros.environments.map.mapfile import GridMap
 
+from .limits import MAX_COORD_M, QUATERNION_TOL
 from .paths import quaternion_from_yaw, yaw_from_quaternion
 
 
@@ -27,12 +28,15 @@ def occupancy_to_gridmap(msg: OccupancyGrid) -> GridMap:
         raise ValueError(f'map is empty ({w} x {h} cells)')
     if not (math.isfinite(res) and res > 0):
         raise ValueError(f'map resolution must be > 0, got {res}')
+    if not 1e-4 <= res <= 1e4:
+        raise ValueError(f'map resolution must lie in 0.0001..10000 m, got {res:g}')
     p, q = i.origin.position, i.origin.orientation
-    origin = (float(p.x), float(p.y), yaw_from_quaternion(q))
-    if not all(math.isfinite(v) for v in origin):
+    if not all(math.isfinite(float(v)) for v in (p.x, p.y, q.x, q.y, q.z, q.w)):
         raise ValueError('map origin is not finite')
     if abs(q.x) > 1e-6 or abs(q.y) > 1e-6:
         raise ValueError('map origin is tilted out of the plane (quaternion x/y non-zero)')
+    check_xy(float(p.x), float(p.y), 'map origin')
+    origin = (float(p.x), float(p.y), unit_yaw(q, 'map origin'))
     data = np.asarray(msg.data, dtype=np.int8)
     if data.size != w * h:
         raise ValueError(f'map data has {data.size} cells, info says {w} x {h}')
@@ -68,10 +72,35 @@ def check_frame(frame_id: str, expected: str, what: str) -> None:
                          'in the map frame, as RViz does with its fixed frame set to it)')
 
 
+def check_xy(x: float, y: float, what: str) -> None:
+    """Raise ``ValueError`` unless ``(x, y)`` is finite and within ``MAX_COORD_M`` of 0."""
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ValueError(f'{what} has a non-finite position ({x}, {y})')
+    if max(abs(x), abs(y)) > MAX_COORD_M:
+        raise ValueError(f'{what} lies {max(abs(x), abs(y)):.3g} m from the origin, at most '
+                         f'{MAX_COORD_M:g} m allowed')
+
+
+def unit_yaw(q, what: str) -> float:
+    """Return the yaw of quaternion ``q``; ``ValueError`` unless it is finite and unit length."""
+    parts = (float(q.x), float(q.y), float(q.z), float(q.w))
+    if not all(math.isfinite(v) and abs(v) <= 2.0 for v in parts):
+        raise ValueError(f'{what} has an orientation that is not a unit quaternion {parts}')
+    norm = math.sqrt(sum(v * v for v in parts))
+    if abs(norm - 1.0) > QUATERNION_TOL:
+        raise ValueError(f'{what} has an orientation that is not a unit quaternion (length '
+                         f'{norm:.4g})')
+    return yaw_from_quaternion(q)
+
+
 def pose_xy_yaw(pose, what: str) -> tuple[float, float, float]:
-    """Return ``(x, y, yaw)`` of a ``geometry_msgs/Pose``; ``ValueError`` if not finite."""
+    """
+    Return ``(x, y, yaw)`` of a ``geometry_msgs/Pose``; ``ValueError`` saying what is wrong.
+
+    The position must be finite and within ``MAX_COORD_M`` of the origin, the orientation a
+    unit quaternion (within ``QUATERNION_TOL``), so that nothing downstream overflows when the
+    pose becomes a cell index.
+    """
     x, y = float(pose.position.x), float(pose.position.y)
-    yaw = yaw_from_quaternion(pose.orientation)
-    if not all(math.isfinite(v) for v in (x, y, yaw)):
-        raise ValueError(f'{what} has a non-finite position or orientation')
-    return x, y, yaw
+    check_xy(x, y, what)
+    return x, y, unit_yaw(pose.orientation, what)

@@ -2,7 +2,7 @@
 The query summary (short YAML in ``std_msgs/String``) and the one-line status text.
 
 Both are YAML so a person reads them with ``ros2 topic echo --field data`` and a program parses
-them with ``yaml.safe_load``.
+them with ``parse_summary`` / ``parse_status`` (``limits.read_yaml``: bounded ``yaml.safe_load``).
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ import numpy as np
 from std_msgs.msg import String
 import yaml
 
-from .limits import check_text, MAX_ID_DIGITS, MAX_SUMMARY_CHARS, MAX_YAML_DEPTH, nesting_depth
+from .limits import (bounded_int, finite_float, MAX_ID_DIGITS, MAX_STATUS_CHARS,
+                     MAX_SUMMARY_CHARS, read_yaml)
 
 
 def answer_command(topic: str = '/query/answer', answer: str = 'A') -> str:
@@ -66,17 +67,13 @@ def parse_summary(msg: String) -> dict[str, Any]:
     """
     Parse a summary back to a dict; raise ``ValueError`` if it is not a summary.
 
-    The text is capped (``MAX_SUMMARY_CHARS``, nesting ``MAX_YAML_DEPTH``) before YAML reads
-    it. A summary names an open query (``query_id`` an int >= 0, ``stamp`` a number if given)
-    or says the session is done (``query_id: null`` with ``state: done``); nothing else is one.
+    The text is read by ``limits.read_yaml`` (capped at ``MAX_SUMMARY_CHARS``, nesting at
+    ``MAX_YAML_DEPTH``, no aliases, finite numbers only). A summary names an open query
+    (``query_id`` an int >= 0, ``stamp`` a number if given) or says the session is done
+    (``query_id: null`` with ``state: done``); nothing else is one. Its counts (``iteration``,
+    ``max_iterations``, ``iterations``) are integers >= 0 when given.
     """
-    text = check_text(msg.data, 'summary', MAX_SUMMARY_CHARS, multiline=True)
-    if nesting_depth(text) > MAX_YAML_DEPTH:
-        raise ValueError(f'summary nests deeper than {MAX_YAML_DEPTH} levels')
-    try:
-        doc = yaml.safe_load(text)
-    except (yaml.YAMLError, RecursionError) as exc:
-        raise ValueError(f"summary is not YAML: {' '.join(str(exc).split())[:200]}") from None
+    doc = read_yaml(msg.data, 'summary', MAX_SUMMARY_CHARS)
     if not isinstance(doc, dict) or 'query_id' not in doc:
         raise ValueError('summary must be a mapping with a query_id')
     qid = doc['query_id']
@@ -88,7 +85,34 @@ def parse_summary(msg: String) -> dict[str, Any]:
     stamp = doc.get('stamp')
     if stamp is not None and (isinstance(stamp, bool) or not isinstance(stamp, (int, float))):
         raise ValueError(f'summary stamp must be a number, got {stamp!r:.40}')
+    _counts(doc, 'summary', ('iteration', 'max_iterations', 'iterations'))
     return doc
+
+
+def parse_status(msg: String) -> dict[str, Any]:
+    """
+    Parse the learner's ``query/status`` line to a dict; raise ``ValueError`` if it is not one.
+
+    Read by ``limits.read_yaml`` (``MAX_STATUS_CHARS``); a status is a mapping whose counts
+    (``iteration``, ``max_iterations``, ``accepted``, ``rejected``, ``dropped``, ...) are
+    integers >= 0 when given, and whose ``open_regret`` is a finite number or null.
+    """
+    doc = read_yaml(msg.data, 'status', MAX_STATUS_CHARS)
+    if not isinstance(doc, dict):
+        raise ValueError('status must be a YAML mapping')
+    _counts(doc, 'status', ('iteration', 'max_iterations', 'accepted', 'rejected', 'dropped',
+                            'heartbeat', 'pair'))
+    if doc.get('open_regret') is not None:
+        finite_float(doc['open_regret'], 'status open_regret')
+    if doc.get('query_id') is not None:
+        bounded_int(doc['query_id'], 'status query_id')
+    return doc
+
+
+def _counts(doc: Mapping[str, Any], what: str, keys: Sequence[str]) -> None:
+    for key in keys:
+        if doc.get(key) is not None:
+            bounded_int(doc[key], f'{what} {key}')
 
 
 def query_id_of(tag: str, word: str = 'query') -> int:

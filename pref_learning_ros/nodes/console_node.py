@@ -14,19 +14,18 @@ from __future__ import annotations
 import secrets
 from typing import Any, Callable, Optional
 
-from msg_adapters import msg_to_grid, msg_to_poses, parse_summary, stamp_to_sec
+from msg_adapters import msg_to_grid, msg_to_poses, parse_status, parse_summary, stamp_to_sec
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 from pref_learning_ros.display.console_server import ConsoleServer, ConsoleState, LOCAL_HOSTS
 from pref_learning_ros.display.console_view import ConsoleView
 from pref_learning_ros.environments import load_scenario
-from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
-import yaml
 
-from .common import describe, LATCHED, run_node, VOLATILE
+from .common import describe, GuardedNode, LATCHED, run_node, VOLATILE
+from .guard import one_line
 
 
-class ConsoleNode(Node):
+class ConsoleNode(GuardedNode):
     """Topics in, page state out; page answers in, ``query/answer`` out."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -35,9 +34,14 @@ class ConsoleNode(Node):
         name = dp('scenario', 'mobile-s', describe(
             'bundled scenario name or scenario file (zones, start, goal, feature names)',
             read_only=True)).value
+        self.scenario = load_scenario(name)
         pair = dp('start_goal_pair', 0, describe("start-goal pair drawn (as the planner's)",
                                                  lo=0, hi=1023, integer=True,
                                                  read_only=True)).value
+        n_pairs = len(self.scenario.start_goal_pairs)
+        if pair >= n_pairs:
+            raise ValueError(f'start_goal_pair {pair} does not exist in {self.scenario.name} '
+                             f'(it has {n_pairs}: 0..{n_pairs - 1})')
         host = dp('host', '127.0.0.1', describe('address to serve on', read_only=True)).value
         port = dp('port', 8080, describe('TCP port (0: any free port)', lo=0, hi=65535,
                                          integer=True, read_only=True)).value
@@ -51,14 +55,13 @@ class ConsoleNode(Node):
                              '(the page then needs a token in its URL)')
         if host not in LOCAL_HOSTS and not token:
             token = secrets.token_urlsafe(16)
-        self.scenario = load_scenario(name)
         self.state = ConsoleState()
         self.view = ConsoleView(self.state, self.scenario, int(pair))
         self.sent: list[str] = []
         self.rejected = 0
         self.answer_pub = self.create_publisher(String, 'query/answer', VOLATILE)
         self._listen(String, 'query/summary', lambda m: self.view.on_summary(parse_summary(m)))
-        self._listen(String, 'query/status', lambda m: self.view.on_status(_mapping(m.data)))
+        self._listen(String, 'query/status', lambda m: self.view.on_status(parse_status(m)))
         for which in ('A', 'B'):
             self._listen(PathMsg, f'query/path_{which.lower()}',
                          lambda m, w=which: self.view.on_path(
@@ -75,9 +78,9 @@ class ConsoleNode(Node):
         def callback(msg: Any) -> None:
             try:
                 take(msg)
-            except (ValueError, KeyError, TypeError, IndexError) as exc:
+            except Exception as exc:  # noqa: B902 - no message may end the console
                 self.rejected += 1
-                self.get_logger().warning(f'rejected {topic}: {exc}')
+                self.get_logger().warning(f'rejected {topic}: {one_line(exc)}')
         self.create_subscription(kind, topic, callback, LATCHED)
 
     def _on_map(self, msg: OccupancyGrid) -> None:
@@ -92,16 +95,6 @@ class ConsoleNode(Node):
     def destroy_node(self) -> None:
         self.server.stop()
         super().destroy_node()
-
-
-def _mapping(text: str) -> dict:
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f'status is not YAML: {exc}') from None
-    if not isinstance(doc, dict):
-        raise ValueError('status must be a YAML mapping')
-    return doc
 
 
 def main(args: Optional[list[str]] = None) -> None:

@@ -17,7 +17,7 @@ import os
 import sys
 from typing import Any, Callable, Optional, TextIO
 
-from msg_adapters import decode_reply, encode_request, msg_to_matrix
+from msg_adapters import decode_reply, encode_request, msg_to_matrix, parse_status, parse_summary
 from pref_learning_ros.core.metrics import path_error
 from pref_learning_ros.core.model import utility
 from pref_learning_ros.environments import Scenario
@@ -36,8 +36,10 @@ VOLATILE_DEEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.VOLATILE)
 
 
-# What a malformed message raises on its way through the adapters and YAML.
-MALFORMED = (ValueError, TypeError, KeyError, AttributeError, IndexError, yaml.YAMLError)
+# What a malformed message raises on its way through the adapters and YAML (OverflowError:
+# ``int(.inf)``; RecursionError: deep nesting), all counted, none ending the monitor.
+MALFORMED = (ValueError, TypeError, KeyError, AttributeError, IndexError, yaml.YAMLError,
+             ArithmeticError, RecursionError)
 
 
 Callback = Callable[['MonitorNode', Any], None]
@@ -128,7 +130,7 @@ class MonitorNode(Node):
     @guarded
     def on_summary(self, msg: String) -> None:
         """Keep the first summary of each query."""
-        doc = yaml.safe_load(msg.data)
+        doc = parse_summary(msg)
         if doc.get('query_id') is not None:
             self.queries.setdefault(int(doc['query_id']), doc)
         self.show()
@@ -136,8 +138,7 @@ class MonitorNode(Node):
     @guarded
     def on_status(self, msg: String) -> None:
         """Read the answer history (``AB...``, answer k for query k) and report rejections."""
-        st = yaml.safe_load(msg.data)
-        int(st.get('iteration', 0))                     # a mapping with a numeric iteration
+        st = parse_status(msg)                          # a mapping, its counts integers >= 0
         self.status = st
         for k, ab in enumerate(str(st.get('answers') or ''), start=1):
             self.answers.setdefault(k, f'{k}:{ab}')

@@ -45,9 +45,19 @@ from pref_learning_ros.environments.map.scenario import MapScenario
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
-from .common import LATCHED, VOLATILE
+from .common import LATCHED, report_fault, VOLATILE
 
 OUTPUT_DELAY = 0.3            # seconds from an estimate to its mask, plan and markers
+
+
+def _guard(node: Node, what: str, take: Callable[[Any], None]) -> Callable[[Any], None]:
+    """Return ``take`` as a callback that no exception escapes (counted, on the status)."""
+    def callback(msg: Any) -> None:
+        try:
+            take(msg)
+        except Exception as exc:  # noqa: B902 - one message must never end the node
+            report_fault(node, what, exc)
+    return callback
 
 
 class MapInput:
@@ -60,9 +70,10 @@ class MapInput:
         self.live = False                  # a live map has replaced the scenario file's
         self._mask: Optional[OccupancyGrid] = None
         self._map: Optional[OccupancyGrid] = None
-        self.map_sub = node.create_subscription(OccupancyGrid, 'map', self.on_map, LATCHED)
-        self.mask_sub = node.create_subscription(OccupancyGrid, 'zone_mask', self.on_mask,
-                                                 LATCHED)
+        self.map_sub = node.create_subscription(OccupancyGrid, 'map',
+                                                _guard(node, 'map', self.on_map), LATCHED)
+        self.mask_sub = node.create_subscription(OccupancyGrid, 'zone_mask',
+                                                 _guard(node, 'zone_mask', self.on_mask), LATCHED)
 
     def on_map(self, msg: OccupancyGrid) -> None:
         self._map = msg
@@ -111,11 +122,15 @@ class NavOutputs:
         self.mask_pub = node.create_publisher(OccupancyGrid, 'preference_mask', LATCHED)
         self.plan_pub = node.create_publisher(PathMsg, 'preferred_plan', LATCHED)
         self.markers_pub = node.create_publisher(MarkerArray, 'markers', LATCHED)
-        self.goal_sub = node.create_subscription(PoseStamped, 'goal_pose', self.on_goal, VOLATILE)
+        self.goal_sub = node.create_subscription(PoseStamped, 'goal_pose',
+                                                 _guard(node, 'goal pose', self.on_goal),
+                                                 VOLATILE)
         self.start_sub = node.create_subscription(PoseWithCovarianceStamped, 'initialpose',
-                                                  self.on_start, VOLATILE)
+                                                  _guard(node, 'start pose', self.on_start),
+                                                  VOLATILE)
         self.amcl_sub = node.create_subscription(PoseWithCovarianceStamped, 'amcl_pose',
-                                                 self.on_robot_pose, LATCHED)
+                                                 _guard(node, 'robot pose',
+                                                        self.on_robot_pose), LATCHED)
         self.map_input = MapInput(node, scenario, self._on_new_map, rejected)
         self._timer = node.create_timer(OUTPUT_DELAY, self._flush)
         self._timer.cancel()

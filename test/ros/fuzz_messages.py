@@ -8,10 +8,11 @@ strategy to one callback in seeded batches and counts what it delivered.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Callable, Sequence
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from hypothesis import given, HealthCheck, Phase, settings, strategies as st
 import msg_adapters as ma
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
@@ -242,6 +243,79 @@ def grids(draw: Any) -> OccupancyGrid:
     size = draw(st.sampled_from([w * h, w * h, max(0, w * h - 1), w * h + 3]))
     seed = draw(st.integers(0, 2**32 - 1))
     msg.data = np.random.default_rng(seed).integers(-128, 128, size).astype(np.int8).tolist()
+    return msg
+
+
+# pose coordinates: anything, the tiny map's area (-1..2 x 0.5..2.5 m), and the overflow cases
+COORDS = st.one_of(FLOATS, st.floats(-2.0, 3.0), st.sampled_from([1e7, -1e8, 1e300, -1e308,
+                                                                  2.0**63, 5e-324]))
+
+
+@st.composite
+def poses(draw: Any, cls: Any) -> Any:
+    """Return a ``PoseStamped`` or ``PoseWithCovarianceStamped``: odd frames, values, rotations."""
+    msg = cls()
+    msg.header.frame_id = draw(st.sampled_from(['map', 'map', '/map', 'odom', '', 'map\x7f']))
+    pose = msg.pose.pose if cls is PoseWithCovarianceStamped else msg.pose
+    pose.position.x, pose.position.y, pose.position.z = draw(COORDS), draw(COORDS), draw(FLOATS)
+    q = pose.orientation
+    kind = draw(st.sampled_from(['unit', 'unit', 'raw', 'zero', 'huge', 'nan']))
+    if kind == 'unit':
+        yaw = draw(st.floats(-10.0, 10.0))
+        q.z, q.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    elif kind == 'raw':
+        q.x, q.y, q.z, q.w = (draw(FLOATS) for _ in range(4))
+    elif kind == 'zero':
+        q.w = 0.0
+    elif kind == 'huge':
+        q.z = q.w = 1e308
+    else:
+        q.w = math.nan
+    return msg
+
+
+@st.composite
+def statuses(draw: Any) -> String:
+    """Return a hostile ``query/status``: deep brackets, .inf / .nan, huge ints, aliases, junk."""
+    kind = draw(st.sampled_from(['brackets', 'numbers', 'alias', 'text', 'doc']))
+    if kind == 'brackets':
+        return String(data=draw(st.sampled_from('[{')) * draw(st.integers(1, 20_000)))
+    if kind == 'numbers':
+        key = draw(st.sampled_from(['iteration', 'open_regret', 'max_iterations', 'rejected',
+                                    'query_id', 'dropped', 'pair']))
+        value = draw(st.sampled_from(['.inf', '-.inf', '.nan', '1e999', '1.0e+400', '-3',
+                                      '9' * 30, '9' * 5000, '[1]', '{a: 1}', '2001-01-01',
+                                      'true', 'null', '0.25']))
+        return String(data=f'{{state: asking, {key}: {value}}}')
+    if kind == 'alias':
+        n = draw(st.integers(1, 9))
+        return String(data='a: &a [x, x]\n' + ''.join(f'b{k}: [*a, *a]\n' for k in range(n)))
+    if kind == 'text':
+        return String(data=draw(st.text(max_size=200)))
+    doc = {'state': draw(st.sampled_from(['asking', 'building', 'done', 7, None])),
+           'iteration': draw(st.one_of(st.integers(-5, 10**20), FLOATS, TEXT)),
+           'open_regret': draw(st.one_of(FLOATS, st.none(), TEXT))}
+    return String(data=yaml.safe_dump(doc))
+
+
+@st.composite
+def maps(draw: Any, width: int, height: int) -> OccupancyGrid:
+    """Return a map of a scenario's geometry with a hostile origin, resolution or values."""
+    if draw(st.booleans()):
+        return draw(grids())
+    msg = OccupancyGrid()
+    msg.info.width, msg.info.height = width, height
+    msg.info.resolution = draw(st.sampled_from([0.05, 0.05, 1e-30, 1e30, 0.0, float('nan')]))
+    o = msg.info.origin
+    o.position.x, o.position.y = draw(COORDS), draw(COORDS)
+    kind = draw(st.sampled_from(['unit', 'raw', 'zero']))
+    if kind == 'raw':
+        o.orientation.z, o.orientation.w = draw(FLOATS), draw(FLOATS)
+    elif kind == 'zero':
+        o.orientation.w = 0.0
+    seed = draw(st.integers(0, 2**32 - 1))
+    cells = np.random.default_rng(seed).choice([-1, 0, 0, 0, 100, 101], width * height)
+    msg.data = cells.astype(np.int8).tolist()
     return msg
 
 

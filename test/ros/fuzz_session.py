@@ -13,10 +13,12 @@ import os
 from typing import Any, Callable
 
 import fuzz_messages as fm
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 import msg_adapters as ma
 import numpy as np
 from pref_learning_ros.environments import load_scenario
 from pref_learning_ros.experiments.simulation import run_once, SimulationConfig
+from pref_learning_ros.nodes.console_node import ConsoleNode
 from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
@@ -156,3 +158,40 @@ def campaign(graph: Any, per_topic: int, dds_per_topic: int, seed: int = 0,
             'faults': {n.get_name(): getattr(n, 'faults', 0) for n in (learner, planner, sim)},
             'rejected': {'learner': learner.rejected, 'planner': planner.rejected,
                          'proxy': sim.rejected, 'operator': op.rejected}}
+
+
+def _callback(node: Any, topic: str) -> Callable[[Any], None]:
+    """Return the subscription callback of ``node`` on ``topic`` (as the executor calls it)."""
+    return next(s.callback for s in node.subscriptions if s.topic_name == f'/{topic}')
+
+
+def nav_campaign(graph: Any, scenario_path: str, per_topic: int) -> dict:
+    """
+    Fuzz a map-scenario learner's pose and map inputs (no planner: Ω is never built).
+
+    Every refusal must be a reason (``ValueError``), never an internal error (``faults``).
+    """
+    learner = graph.add(LearnerNode, parameter_overrides=_p(scenario=scenario_path))
+    scen = learner.nav.scenario
+    counts = {}
+    for topic, strat in (('goal_pose', fm.poses(PoseStamped)),
+                         ('initialpose', fm.poses(PoseWithCovarianceStamped)),
+                         ('amcl_pose', fm.poses(PoseWithCovarianceStamped)),
+                         ('map', fm.maps(scen.grid.width, scen.grid.height)),
+                         ('zone_mask', fm.maps(scen.grid.width, scen.grid.height))):
+        counts[f'learner {topic}'] = fm.drive(strat, _callback(learner, topic), per_topic)
+    return {'counts': counts, 'faults': learner.faults, 'rejected': learner.rejected,
+            'map_live': learner.nav.map_input.live}
+
+
+def console_campaign(graph: Any, per_topic: int) -> dict:
+    """Fuzz every subscription of the console node; its page state must stay JSON."""
+    console = graph.add(ConsoleNode, parameter_overrides=_p(port=0))
+    counts = {}
+    for topic, strat in (('query/status', fm.statuses()), ('query/summary', fm.summaries(NAMES)),
+                         ('query/path_a', fm.paths()), ('query/path_b', fm.paths()),
+                         ('plan', fm.paths()), ('plan/features', fm.junk_arrays()),
+                         ('planner/map', fm.grids())):
+        counts[f'console {topic}'] = fm.drive(strat, _callback(console, topic), per_topic)
+    return {'counts': counts, 'rejected': console.rejected,
+            'state': console.state.snapshot()[1]}

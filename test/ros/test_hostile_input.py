@@ -1,8 +1,12 @@
 """Hostile input to the adapters (F1-F9 of issue 11): every case is a clear ValueError."""
 
-from geometry_msgs.msg import PoseStamped
+import math
+import time
+
+from geometry_msgs.msg import Pose, PoseStamped
 import msg_adapters as ma
 from msg_adapters import limits
+import msg_adapters.nav as nav
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.environments import load_scenario
@@ -189,8 +193,9 @@ def test_status_prints_omega_not_an_escape():
 
 
 def test_check_text_and_nesting_helpers():
-    assert limits.nesting_depth('{a: [1, {b: 2}]}') == 3
-    assert limits.nesting_depth(']]][[') == 2
+    assert limits.read_yaml('{a: [1, {b: 2}]}', 'x', 100, max_depth=3) == {'a': [1, {'b': 2}]}
+    with pytest.raises(ValueError, match='nests deeper than 2 levels'):
+        limits.read_yaml('{a: [1, {b: 2}]}', 'x', 100, max_depth=2)
     assert limits.check_text('a\nb', 'x', 5, multiline=True) == 'a\nb'
     with pytest.raises(ValueError, match='control character'):
         limits.check_text('a\nb', 'x', 5)
@@ -211,3 +216,67 @@ def test_negative_layout_sizes_are_refused():
     msg.layout.dim[0].size = -1
     with pytest.raises(ValueError, match='row count is -1'):
         ma.msg_to_matrix(msg)
+
+
+# -- hostile YAML on query/status and query/summary (issue 22) --------------------------------
+@pytest.mark.parametrize('text, reason', [
+    ('{iteration: .inf}', 'non-finite'), ('{open_regret: .nan}', 'non-finite'),
+    ('{iteration: 1.0e+400}', 'non-finite'), ('{iteration: 1e999}', 'must be an integer'),
+    ('{iteration: ' + '9' * 30 + '}', 'beyond'), ('{iteration: ' + '9' * 5000 + '}', 'limit'),
+    ('{iteration: -1}', 'not in 0..'), ('{iteration: [1]}', 'must be an integer'),
+    ('[' * 20000, 'nests deeper than 8'), ('{' * 20000, 'nests deeper than 8'),
+    ('a: &a [x, x]\nb: [*a, *a]', 'aliases'), ('{reason: 2001-01-01}', 'date'),
+    ('{1: 2}', 'not text'), ('[1, 2]', 'mapping'), ('x' * 300_000, 'characters long'),
+])
+def test_hostile_status_lines_are_refused_in_bounded_time(text, reason):
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=reason):
+        ma.parse_status(String(data=text))
+    assert time.perf_counter() - t0 < 0.2          # '[' * 20000 took 0.7 s in PyYAML's scanner
+
+
+@pytest.mark.parametrize('text, reason', [
+    ('{query_id: null, state: done, iterations: .inf}', 'non-finite'),
+    ('{query_id: null, state: done, iterations: 99999999999999999999}', 'beyond'),
+    ('{query_id: 1, iteration: -2}', 'not in 0..'), ('{query_id: 1, A: {t: .inf}}', 'non-finite'),
+])
+def test_hostile_summaries_are_refused(text, reason):
+    with pytest.raises(ValueError, match=reason):
+        ma.parse_summary(String(data=text))
+
+
+def test_a_real_status_line_reads_back():
+    line = ma.status_line({'state': 'asking', 'iteration': 3, 'open_regret': 0.25,
+                           'last': "rejected answer '[[[[[[[[[[[[': cannot read", 'ack': None})
+    assert ma.parse_status(line)['last'].startswith("rejected answer '[[[[")
+
+
+def _pose(x=1.0, y=2.0, q=(0.0, 0.0, 0.0, 1.0)):
+    p = Pose()
+    p.position.x, p.position.y = x, y
+    p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
+    return p
+
+
+@pytest.mark.parametrize('pose, reason', [
+    (_pose(x=math.inf), 'non-finite'), (_pose(y=math.nan), 'non-finite'),
+    (_pose(x=1e308), 'at most'), (_pose(y=-2e7), 'at most'),
+    (_pose(q=(0.0, 0.0, 0.0, 0.0)), 'unit quaternion'),
+    (_pose(q=(0.0, 0.0, 1e308, 1e308)), 'unit quaternion'),
+    (_pose(q=(0.0, 0.0, math.nan, 1.0)), 'unit quaternion'),
+    (_pose(q=(0.0, 0.0, 0.5, 0.5)), 'length 0.7071'),
+])
+def test_hostile_poses_are_refused_before_they_become_cells(pose, reason):
+    with pytest.raises(ValueError, match=reason):
+        nav.pose_xy_yaw(pose, 'goal pose')
+
+
+def test_a_map_with_a_huge_origin_or_resolution_is_refused():
+    msg = nav.gridmap_to_msg(np.zeros((3, 3)), nav.GridMap(np.zeros((3, 3), np.int8), 0.05),
+                             'map')
+    msg.info.origin.position.x = 1e300
+    with pytest.raises(ValueError, match='map origin lies'):
+        nav.occupancy_to_gridmap(msg)
+    msg.info.origin.position.x, msg.info.resolution = 0.0, 1e-30
+    with pytest.raises(ValueError, match='resolution must lie'):
+        nav.occupancy_to_gridmap(msg)
