@@ -78,7 +78,8 @@ def _add_simulate(sub) -> None:
                         **subparser_options(jobs=True))
     sp.add_argument('--scenario', default='mobile-s', help='bundled name or scenario file')
     sp.add_argument('--method', choices=ALL_METHODS, default=DEFAULT_METHOD,
-                    help="learner and query selector ('regret' is the paper's)")
+                    help="learner and query selector: 'lookahead' (default) is the project's, "
+                    "'regret' the paper's")
     sp.add_argument('--runs', type=int, default=200, help='simulated users, one run each')
     sp.add_argument('--iterations', type=int, default=10, help='questions per run')
     sp.add_argument('--seed', type=int, default=0, help='base seed of every random stream')

@@ -12,7 +12,8 @@ from pref_learning_ros.core.lookahead import (bayes_path, candidate_pairs, david
                                               regret_matrix, VARIANTS)
 from pref_learning_ros.core.lookahead_kernels import (outcome_probabilities, PairCache,
                                                       pruned_posterior_regret)
-from pref_learning_ros.core.methods import ALL_METHODS, DEFAULT_METHOD, LOOKAHEAD_METHODS
+from pref_learning_ros.core.methods import (ALL_METHODS, DEFAULT_METHOD, LOOKAHEAD_METHODS,
+                                            STUDY_METHODS)
 from pref_learning_ros.core.model import Path, Sense
 from pref_learning_ros.core.sample_learning import log_likelihood
 from pref_learning_ros.core.users import LogisticUser, SimulatedUser
@@ -260,7 +261,12 @@ def test_user_indifference():
 
 
 def test_methods_registered():
-    assert DEFAULT_METHOD in LOOKAHEAD_METHODS and set(LOOKAHEAD_METHODS) <= set(ALL_METHODS)
+    """The public face: the paper's methods and the project's learner; variants are the study's."""
+    assert ALL_METHODS == ('regret', 'deterministic', 'random', 'entropy', 'volume',
+                           'sample-regret', 'lookahead')
+    assert DEFAULT_METHOD == 'lookahead' and LOOKAHEAD_METHODS == (DEFAULT_METHOD,) + STUDY_METHODS
+    assert not set(STUDY_METHODS) & set(ALL_METHODS) and len(STUDY_METHODS) == 12
+    assert VARIANTS[DEFAULT_METHOD].lapses == (0.0, 0.05, 0.15, 0.3, 0.6)
 
 
 def test_candidate_pairs_never_offer_a_path_without_a_weight():

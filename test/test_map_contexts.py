@@ -82,17 +82,18 @@ def _rows(bank, answers):
 
 
 def _naive_lookahead(bank, settings, rows):
-    """Return a lookahead posterior and estimate over Ω × T from feature rows, by hand."""
+    """Return a lookahead posterior and estimate over Ω × T × lapses from feature rows."""
     temps = np.array([1.0] if settings.likelihood == 'pmodel' else settings.temperatures)
+    lapses = np.array(settings.lapses)
     w, s = bank.weights, int(bank.sense)
-    log_post = np.zeros((bank.size, len(temps)))
+    log_post = np.zeros((bank.size, len(temps), len(lapses)))
     for fa, fb, choice in rows:
         ua, ub = s * (w @ fa), s * (w @ fb)
         log_post += answer_loglik((ua - ub)[:, None], np.maximum(abs(ua), abs(ub))[:, None],
                                   choice, settings.likelihood, temps[None, :], settings.nu,
-                                  settings.p, settings.rel)
+                                  settings.p, settings.rel, lapses)
     pi = np.exp(log_post - log_post.max())
-    pi = (pi / pi.sum()).sum(axis=1)
+    pi = (pi / pi.sum()).sum(axis=(1, 2))
     u = s * (bank.features @ w.T)                                    # (P, N)
     regrets = u[bank.path_of, np.arange(bank.size)][None, :] - u
     risk = np.array([regrets[c] @ pi if np.any(bank.path_of == c) else np.inf

@@ -82,9 +82,8 @@ def test_reproduce_quick_with_ablations(tmp_path):
                   '![ablations_mobile-s.png](ablations_mobile-s.png)'):
         assert label in report
     # the learner study's tables, read from its results.json, with their headings demoted
-    for label in ('## Learner study (issue 12)', '### Ablation (user temperature 1',
-                  '### Robustness', f'### Stopping rule of `{DEFAULT_METHOD}`',
-                  f'| mobile-s | `{DEFAULT_METHOD}` |'):
+    for label in ('## Learner study (issues 12 and 23)', "### The default against the paper's",
+                  f'### The stop of `{DEFAULT_METHOD}`', f'| logistic T=1 | `{DEFAULT_METHOD}` |'):
         assert label in report
     assert 'sample-regret' not in (out / 'report.md').read_text()
     assert main(QUICK + ['--out', str(out), '--ablations',

@@ -27,6 +27,10 @@ from pref_learning_ros.core.blas_threads import single_thread
 from pref_learning_ros.core.learning import Answer, answer_for, NoQueryError, Query
 from pref_learning_ros.core.lookahead_kernels import (masses_of, outcome_masses, PairCache,
                                                       pruned_posterior_regret)
+from pref_learning_ros.core.lookahead_model import (answer_loglik, bayes_path,  # noqa: F401
+                                                    davidson_probs, exceed_probability,
+                                                    noise_weights, outcome_probs,
+                                                    regret_matrix, STOP_CHANCE, TIE_FLOOR)
 from pref_learning_ros.core.methods import LOOKAHEAD_METHODS
 from pref_learning_ros.core.model import utility
 from pref_learning_ros.core.queries import RowAnswer
@@ -34,83 +38,14 @@ from pref_learning_ros.core.queries import RowAnswer
 LIKELIHOODS = ('logistic', 'pmodel')
 REGRETS = ('difference', 'ratio')
 KERNELS = ('exact', 'pruned')
-TIE_FLOOR = 1e-300
-
-
-def _log_sigmoid(z: np.ndarray) -> np.ndarray:
-    return np.minimum(z, 0.0) - np.log1p(np.exp(-np.abs(z)))
-
-
-def davidson_probs(delta: np.ndarray, temperature: np.ndarray, nu: float) -> np.ndarray:
-    """
-    Return ``P(A), P(B), P(same)`` (stacked on a new first axis) of Davidson's tie model.
-
-    ``delta`` and ``temperature`` broadcast; ``nu = 0`` gives the logistic pair exactly. One
-    ``exp`` per entry: numerator and denominator are divided by ``e^{|x|/2}``, ``x = Δ/T``.
-    """
-    x = np.asarray(delta, dtype=float) / np.asarray(temperature, dtype=float)
-    e = np.exp(-np.abs(x))
-    if nu <= 0.0:
-        den = 1.0 + e
-        hi, lo, tie = 1.0 / den, e / den, np.zeros_like(e)
-    else:
-        s = np.sqrt(e)
-        den = 1.0 + e + nu * s
-        hi, lo, tie = 1.0 / den, e / den, nu * s / den
-    pos = x >= 0
-    return np.stack([np.where(pos, hi, lo), np.where(pos, lo, hi), tie])
-
-
-def outcome_probs(delta: np.ndarray, scale: np.ndarray, likelihood: str, temperature: np.ndarray,
-                  nu: float, p: float, rel: float) -> np.ndarray:
-    """
-    Return the answer probabilities ``P(A), P(B), P(same)`` on a new first axis.
-
-    ``delta = u(A) − u(B)`` and ``scale = max(|u(A)|, |u(B)|)`` broadcast with ``temperature``.
-    For the p-model the three are ``p``/``1 − p`` by agreement (not a distribution over
-    answers: "same" is a separate band, see ``answer_loglik``).
-    """
-    if likelihood == 'pmodel':
-        shape = np.broadcast(delta, temperature).shape
-        agree = [delta >= 0, delta <= 0, np.abs(delta) <= rel * scale]
-        return np.stack([np.broadcast_to(np.where(g, p, 1.0 - p), shape) for g in agree])
-    return davidson_probs(delta, temperature, nu)
-
-
-def answer_loglik(delta: np.ndarray, scale: np.ndarray, choice: int, likelihood: str,
-                  temperature: np.ndarray, nu: float, p: float, rel: float) -> np.ndarray:
-    """
-    Log-likelihood of one answer for utility differences ``delta`` (broadcast with temperature).
-
-    ``scale`` is ``max(|u(A)|, |u(B)|)`` (the p-model's "same" tolerance); choice 0 = A, 1 = B,
-    2 = about the same. A logistic learner with ``nu = 0`` scores "same" as if ``nu`` were 1,
-    so such an answer still counts as evidence that the two utilities are close.
-    """
-    if likelihood == 'logistic' and choice == 2 and nu <= 0:
-        nu = 1.0
-    probs = outcome_probs(delta, scale, likelihood, temperature, nu, p, rel)[choice]
-    return np.log(np.maximum(probs, TIE_FLOOR))
-
-
-def regret_matrix(bank: Bank, form: str) -> np.ndarray:
-    """Return ``R[c, j]``: regret of bank path ``c`` for bank weight ``j``, (P, N), ≥ 0."""
-    if form == 'ratio':
-        return bank.path_regret('excess')
-    return bank.u_star[None, :] - bank.utilities
-
-
-def bayes_path(regrets: np.ndarray, pi_w: np.ndarray, allowed: np.ndarray) -> tuple[int, float]:
-    """Return the allowed path with the least expected regret ``R @ π`` and that regret."""
-    risk = np.where(allowed, regrets @ pi_w, np.inf)
-    c = int(np.argmin(risk))
-    return c, float(risk[c])
 
 
 def expected_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.ndarray,
                               temps: np.ndarray, pairs: np.ndarray, allowed: np.ndarray,
                               likelihood: str, nu: float, p: float, rel: float,
                               block: int = 256, dtype=np.float32,
-                              cache: Optional[PairCache] = None) -> np.ndarray:
+                              cache: Optional[PairCache] = None,
+                              offset: Optional[np.ndarray] = None) -> np.ndarray:
     """
     Score each pair ``(a, b)`` by ``Σ_o min_c Σ_{j,t} π_{jt} P(o | a, b, w_j, T_t) R(c, w_j)``.
 
@@ -119,15 +54,17 @@ def expected_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np
     time. Outcomes are A and B, plus "same" for a logistic learner with ``ν > 0`` or a p-model
     learner with ``rel > 0``. ``dtype`` is the logistic probabilities' precision; a ``cache``
     (built on the same utilities, temperatures, ν and dtype) supplies the logistic pairs'
-    probabilities instead of computing them again, with the same numbers.
+    probabilities instead of computing them again, with the same numbers. A lapse belief
+    passes ``noise_weights``: ``pi`` is then ``W`` and ``offset`` is ``C``, added to the masses
+    of A and B (logistic only).
     """
     with single_thread():           # tiny products: OpenBLAS threads only spin (blas_threads)
         return _expected_posterior_regret(utilities, regrets, pi, temps, pairs, allowed,
-                                          likelihood, nu, p, rel, block, dtype, cache)
+                                          likelihood, nu, p, rel, block, dtype, cache, offset)
 
 
 def _expected_posterior_regret(utilities, regrets, pi, temps, pairs, allowed, likelihood, nu,
-                               p, rel, block, dtype, cache) -> np.ndarray:
+                               p, rel, block, dtype, cache, offset) -> np.ndarray:
     finite = np.where(allowed[:, None], regrets, 0.0)
     out = np.empty(len(pairs))
     for lo in range(0, len(pairs), block):
@@ -135,6 +72,8 @@ def _expected_posterior_regret(utilities, regrets, pi, temps, pairs, allowed, li
         if likelihood == 'logistic':
             masses = (masses_of(cache.block(a, b), pi, dtype) if cache is not None
                       else outcome_masses(utilities[a] - utilities[b], pi, temps, nu, dtype))
+            if offset is not None:
+                masses = [masses[0] + offset, masses[1] + offset] + masses[2:]
         else:
             delta = utilities[a] - utilities[b]                       # (B, N)
             scale = np.maximum(np.abs(utilities[a]), np.abs(utilities[b]))
@@ -177,6 +116,8 @@ class LookaheadSettings:
     top_paths: int = 30                      # pairs of the K most plausible paths (0: all)
     estimate_regret: Optional[str] = None    # the estimate's loss (None: the same as regret)
     kernel: str = 'exact'                    # 'pruned': lookahead_kernels.pruned_posterior_regret
+    lapses: tuple[float, ...] = (0.0,)       # lapse-rate grid ε (logistic): lookahead_model
+    lapse_prior: Optional[tuple[float, ...]] = None     # prior over the lapse grid (None: flat)
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -195,6 +136,13 @@ class LookaheadSettings:
                                           and self.likelihood != 'logistic'):
             raise ValueError(f'kernel must be one of {KERNELS} (pruned: logistic only), '
                              f'got {self.kernel!r}')
+        if (not self.lapses or not all(0.0 <= e < 1.0 for e in self.lapses)
+                or (self.likelihood == 'pmodel' and tuple(self.lapses) != (0.0,))):
+            raise ValueError('lapses must be a non-empty list of values in [0, 1) '
+                             '(the p-model: (0.0,) only)')
+        if self.lapse_prior is not None and (len(self.lapse_prior) != len(self.lapses)
+                                             or not all(w > 0 for w in self.lapse_prior)):
+            raise ValueError('lapse_prior must give a weight > 0 to every lapse rate')
         if (self.nu < 0 or not 0.5 < self.p < 1.0 or self.rel < 0 or self.top_paths < 0
                 or self.top_paths == 1):
             raise ValueError('need nu >= 0, 0.5 < p < 1, rel >= 0 and top_paths 0 (all) or >= 2')
@@ -244,7 +192,10 @@ class LookaheadLearner:
         self._allowed[bank.path_of] = True                                 # paths with a cell
         self._rep = np.full(bank.n_paths, -1)
         self._rep[bank.path_of[::-1]] = np.arange(bank.size)[::-1]         # first weight per path
-        self._log_post = np.zeros((bank.size, len(self._temps)))
+        self._lapses = np.array(settings.lapses, dtype=float)
+        self._log_post = np.zeros((bank.size, len(self._temps), len(self._lapses)))
+        if settings.lapse_prior is not None:
+            self._log_post += np.log(np.asarray(settings.lapse_prior, dtype=float))
         self._pair_cache = PairCache(self._util, self._temps, settings.nu)   # answer-independent
         self.history: list[Answer] = []
         self._pending: Optional[Query] = None
@@ -268,10 +219,20 @@ class LookaheadLearner:
         return len(self.history)
 
     @property
-    def joint_posterior(self) -> np.ndarray:
-        """Return the normalised posterior over (weights, temperatures), (N, G)."""
+    def particle_posterior(self) -> np.ndarray:
+        """Return the normalised posterior over (weights, temperatures, lapses), (N, G, E)."""
         w = np.exp(self._log_post - self._log_post.max())
         return w / w.sum()
+
+    @property
+    def joint_posterior(self) -> np.ndarray:
+        """Return the normalised posterior over (weights, temperatures), (N, G)."""
+        return self.particle_posterior.sum(axis=2)
+
+    @property
+    def lapse_posterior(self) -> np.ndarray:
+        """Return the marginal posterior over the lapse grid, (E,)."""
+        return self.particle_posterior.sum(axis=(0, 1))
 
     @property
     def posterior(self) -> np.ndarray:
@@ -308,16 +269,24 @@ class LookaheadLearner:
             return 0.0
         return float(self._excess[self.estimate_path()] @ self.posterior)
 
+    def exceed_probability(self, tau: float) -> float:
+        """Return the posterior probability that the estimate's path error is above ``tau``."""
+        if self.bank.n_paths < 2:
+            return 0.0
+        return exceed_probability(self._excess[self.estimate_path()], self.posterior, tau)
+
     def should_stop(self, threshold: float) -> bool:
-        return self.open_regret <= threshold
+        """Stop when the chance of a path error above ``threshold`` is below ``STOP_CHANCE``."""
+        return self.exceed_probability(threshold) < STOP_CHANCE
 
     # -- questions ----------------------------------------------------------------------------
     def _select(self) -> tuple[int, int, float]:
         if self.bank.n_paths < 2:
             raise NoQueryError('every weight in the bank has the same optimal path')
         st = self.settings
-        pi = self.joint_posterior
-        pi_w = pi.sum(axis=1)
+        pi, offset = noise_weights(self.particle_posterior, self._lapses)
+        pi_w = pi.sum(axis=1) + 2.0 * offset
+        offset = offset if offset.any() else None
         if st.acquisition == 'max-regret':
             i, j, v = max_regret_pair(self._regrets, pi_w, self.bank.path_of)
             return self.bank.path_of[i], self.bank.path_of[j], v
@@ -326,11 +295,11 @@ class LookaheadLearner:
         if st.kernel == 'pruned':
             with single_thread():
                 score = pruned_posterior_regret(self._util, self._regrets, pi, self._temps,
-                                                pairs, self._allowed, st.nu)
+                                                pairs, self._allowed, st.nu, offset=offset)
         else:
             score = expected_posterior_regret(self._util, self._regrets, pi, self._temps,
                                               pairs, self._allowed, st.likelihood, st.nu, st.p,
-                                              st.rel, cache=self._pair_cache)
+                                              st.rel, cache=self._pair_cache, offset=offset)
         k = int(np.argmin(score))
         return int(pairs[k, 0]), int(pairs[k, 1]), float(score[k])
 
@@ -365,14 +334,20 @@ class LookaheadLearner:
         """Add one answer's log-likelihood, given path A's and B's utilities over Ω."""
         st = self.settings
         ll = answer_loglik((ua - ub)[:, None], np.maximum(np.abs(ua), np.abs(ub))[:, None],
-                           choice, st.likelihood, self._temps[None, :], st.nu, st.p, st.rel)
+                           choice, st.likelihood, self._temps[None, :], st.nu, st.p, st.rel,
+                           self._lapses)
         self._log_post = self._log_post + ll
         self._pending = None
 
 
-# one LookaheadSettings per method name of methods.LOOKAHEAD_METHODS (the learner study's rows)
+# the lapse grid of the default: ε = 0.3 and 0.6 are the p-step users at p = 0.85 and 0.7
+LAPSES = (0.0, 0.05, 0.15, 0.3, 0.6)
+
+# one LookaheadSettings per method name of methods.LOOKAHEAD_METHODS: the public default, then
+# the learner study's variants (methods.STUDY_METHODS), which the CLI and the node do not offer
 VARIANTS: dict[str, LookaheadSettings] = {
-    'lookahead': LookaheadSettings(),
+    'lookahead': LookaheadSettings(top_paths=100, kernel='pruned', lapses=LAPSES),
+    'lookahead-top30': LookaheadSettings(),
     'lookahead-told': LookaheadSettings(temperatures=(1.0,), nu=0.0),
     'lookahead-nu0': LookaheadSettings(nu=0.0),
     'lookahead-ratio': LookaheadSettings(regret='ratio'),
@@ -383,9 +358,9 @@ VARIANTS: dict[str, LookaheadSettings] = {
     'lookahead-est-ratio': LookaheadSettings(estimate_regret='ratio'),
     'lookahead-told-est-ratio': LookaheadSettings(temperatures=(1.0,), nu=0.0,
                                                   estimate_regret='ratio'),
-    # the issue's prototype: told T = 1, every pair of askable paths (~10x the work on Driver)
+    # the issue-12 prototype: told T = 1, every pair of askable paths (~10x the work on Driver)
     'lookahead-told-all': LookaheadSettings(temperatures=(1.0,), nu=0.0, top_paths=0),
-    # the default's model, asking among every pair of the 100 most plausible paths, pruned
+    # the issue-12 default: no lapse, every pair of the 100 most plausible paths, pruned
     'lookahead-wide': LookaheadSettings(top_paths=100, kernel='pruned'),
 }
 assert tuple(VARIANTS) == LOOKAHEAD_METHODS, 'methods.LOOKAHEAD_METHODS and VARIANTS differ'

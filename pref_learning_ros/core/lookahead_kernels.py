@@ -14,6 +14,7 @@ on the same values, and the same ``einsum`` over blocks of the same shape and la
 from __future__ import annotations
 
 from collections import OrderedDict
+from typing import Optional
 
 import numpy as np
 
@@ -135,7 +136,8 @@ def _slab_masses(delta: np.ndarray, pi: np.ndarray, temps: np.ndarray, nu: float
 
 def pruned_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.ndarray,
                             temps: np.ndarray, pairs: np.ndarray, allowed: np.ndarray,
-                            nu: float, prune: float = 1e-9, block: int = 256) -> np.ndarray:
+                            nu: float, prune: float = 1e-9, block: int = 256,
+                            offset: Optional[np.ndarray] = None) -> np.ndarray:
     """
     Score pairs as ``lookahead.expected_posterior_regret`` does (logistic), 2-4x faster.
 
@@ -144,9 +146,12 @@ def pruned_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.n
     ``prune · N · max R``); the regret products ``m_o @ Rᵀ`` are float32; the last outcome's
     product is the posterior's minus the others' (the outcome masses sum to the posterior).
     With ~170 paths and every pair of the 100 most plausible, the products are the cost.
+    A lapse belief passes ``lookahead_model.noise_weights``: ``pi`` is ``W`` and ``offset`` is
+    ``C`` (the lapse mass, added to A and B), so weights are kept by their whole mass.
     """
-    pw = pi.sum(axis=1)
+    pw = pi.sum(axis=1) + (0.0 if offset is None else 2.0 * offset)
     keep = pw > prune * pw.max()
+    off = None if offset is None or not offset.any() else offset[keep].astype(np.float32)
     util = utilities[:, keep]
     pik = np.where(pi[keep] > prune * pi.max(), pi[keep], 0.0)       # particles, likewise
     reg = np.ascontiguousarray(np.where(allowed[:, None], regrets, 0.0)[:, keep].T,
@@ -156,6 +161,9 @@ def pruned_posterior_regret(utilities: np.ndarray, regrets: np.ndarray, pi: np.n
     for lo in range(0, len(pairs), block):
         a, b = pairs[lo:lo + block, 0], pairs[lo:lo + block, 1]
         m_a, m_b = _slab_masses(util[a] - util[b], pik, temps, nu)
+        if off is not None:
+            m_a += off
+            m_b += off
         risks = [m_a @ reg] + ([m_b @ reg] if nu > 0 else [])           # "same": complement
         risks.append(prior_risk[None, :] - sum(risks))
         total = np.zeros(len(a))

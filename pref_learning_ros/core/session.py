@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any, Optional, Sequence
 
 from pref_learning_ros.core.learning import Answer, Learner, NoQueryError, Query
+from pref_learning_ros.core.stopping import stop_reason
 
 
 class AnswerRejected(ValueError):
@@ -19,9 +20,11 @@ class AnswerRejected(ValueError):
 
 class Session:
     """
-    Ask until ``max_iterations`` answers or the open regret falls below ``stop_threshold``.
+    Ask until ``max_iterations`` answers or the learner may stop at ``stop_threshold``.
 
-    ``stop_threshold`` 0 never stops early, so a session matches ``experiment.run_once``.
+    ``stop_threshold`` 0 never stops early, so a session matches ``experiment.run_once``; else
+    ``stopping.stop_reason`` says when (the project's learner: a chance below 1 in 10 of a path
+    error above the threshold).
     """
 
     def __init__(self, learner: Learner, max_iterations: int, stop_threshold: float = 0.0):
@@ -67,9 +70,10 @@ class Session:
             self.reason = f'iteration budget of {self.max_iterations} reached'
             return
         try:
-            if self.stop_threshold > 0 and self.learner.open_regret < self.stop_threshold:
-                self.reason = (f'open regret {self.learner.open_regret:.4g} below the stop '
-                               f'threshold {self.stop_threshold:g}')
+            why = (stop_reason(self.learner, self.stop_threshold)
+                   if self.stop_threshold > 0 else None)
+            if why:
+                self.reason = why
                 return
             self.current = self.learner.select()
         except NoQueryError as exc:

@@ -1,11 +1,16 @@
 """
-The learner study of issue 12: every learner on the paper's protocol, the same users for all.
+The learner study (issues 12 and 23): the default learner against the references, every user.
 
-Runs ``simulation.run_once`` for (environment, method, user temperature, indifference δ) cells,
-caches each cell's slim records in ``<out>/cache/`` (gitignored; a rerun is free), and writes
-``<out>/results.json`` and ``<out>/report.md`` (tables in ``learner_tables``): the ablation
-(T = 1, δ = 0), robustness (T = 0.3 and 3, not told to the learner), equal answers (δ > 0) and
-the stopping rule of the default learner.
+The default learner runs against the paper's Regret, Entropy and sample-regret under every
+simulated user the project ships, the same users for all.
+
+Runs ``simulation.run_once`` for (environment, method, user) cells, caches each cell's slim
+records in ``<out>/cache/`` (gitignored; a rerun is free), and writes ``<out>/results.json`` and
+``<out>/report.md`` (tables in ``learner_tables``). The users (``USERS``) are logistic at
+T = 0.3, 1 and 3, p-step at p = 0.85 and 0.7, deterministic, and logistic T = 1 answering
+"about the same" when the utilities differ by less than the environment's δ; none is told to
+the default learner. The study's own lookahead variants (``methods.STUDY_METHODS``) are an
+ablation on the logistic T = 1 user, computed when asked (``variants=True``).
 """
 
 from __future__ import annotations
@@ -19,13 +24,12 @@ import pickle
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
-from pref_learning_ros.core.methods import DEFAULT_METHOD, LOOKAHEAD_METHODS
+from pref_learning_ros.core.methods import DEFAULT_METHOD, STUDY_METHODS
 from pref_learning_ros.environments.base import Scenario
 from pref_learning_ros.experiments.simulation import run_once, SimulationConfig
 
-CACHE_VERSION = 1
-KEEP = ('path_error', 'easiness', 'open_regret', 'answers')
-BASELINES = ('entropy', 'regret', 'sample-regret')
+CACHE_VERSION = 2
+KEEP = ('path_error', 'easiness', 'open_regret', 'exceed', 'answers')
 ENVIRONMENTS = ('mobile-s', 'driver', 'extended-driver')
 # the indifference band δ of the equal-answer study, in each environment's utility units
 INDIFFERENCE = {'mobile-s': 5.0, 'driver': 0.1, 'extended-driver': 0.1}
@@ -42,11 +46,24 @@ class Cell:
     runs: int = 200
     iterations: int = 10
     seed: int = 0
+    user_model: str = 'logistic'
+    p: Optional[float] = None             # the p-step user's p (and the Regret learner's)
+
+    @property
+    def user(self) -> str:
+        """Return the user's label: ``logistic T=1``, ``pstep p=0.85``, ``same δ=5`` …."""
+        if self.indifference > 0:
+            return f'same δ={self.indifference:g}'
+        if self.user_model == 'logistic':
+            return f'logistic T={self.temperature:g}'
+        if self.user_model == 'pstep':
+            return f'pstep p={self.p:g}'
+        return self.user_model
 
     @property
     def key(self) -> str:
         text = json.dumps([CACHE_VERSION, self.__dict__], sort_keys=True)
-        return (f'{self.env}-{self.method}-T{self.temperature:g}-d{self.indifference:g}-'
+        return (f'{self.env}-{self.method}-{self.user.replace(" ", "-")}-'
                 + hashlib.sha256(text.encode()).hexdigest()[:12])
 
 
@@ -57,9 +74,8 @@ def _slim(rec: dict[str, Any]) -> dict[str, Any]:
 def _worker(args: tuple[str, Cell, int]) -> dict[str, Any]:
     from pref_learning_ros.environments.loading import load_scenario
     env, cell, run = args
-    cfg = SimulationConfig(method=cell.method, runs=cell.runs, iterations=cell.iterations,
-                           seed=cell.seed, temperature=cell.temperature)
-    return _slim(run_once(load_scenario(env), cfg, run, indifference=cell.indifference))
+    return _slim(run_once(load_scenario(env), cell_config(cell), run,
+                          indifference=cell.indifference))
 
 
 def _memo_file(cache: Optional[FsPath], env: str) -> Optional[FsPath]:
@@ -131,7 +147,8 @@ def memoise_banks(scen: Scenario, cache: Optional[FsPath] = None) -> Scenario:
 def cell_config(cell: Cell) -> SimulationConfig:
     """Return the ``simulate`` configuration of a cell (δ is passed to ``run_once`` apart)."""
     return SimulationConfig(method=cell.method, runs=cell.runs, iterations=cell.iterations,
-                            seed=cell.seed, temperature=cell.temperature)
+                            seed=cell.seed, temperature=cell.temperature,
+                            user_model=cell.user_model, p=cell.p)
 
 
 def reproduction_records(cache: FsPath, envs: Sequence[str], quick: bool = False
@@ -199,81 +216,48 @@ def cell_records(scen: Scenario, cell: Cell, cache: FsPath, jobs: int = 1,
     return recs
 
 
-# the lookahead variants in order of interest (the rest of LOOKAHEAD_METHODS come last)
-FIRST_VARIANTS = (DEFAULT_METHOD, 'lookahead-told', 'lookahead-pmodel', 'bayes-regret',
-                  'lookahead-ratio')
-TOLD_ALL = 'lookahead-told-all'          # the issue's prototype, told the users' T = 1
-WIDE = 'lookahead-wide'                  # the default: lookahead over more pairs, pruned kernel
-PREVIOUS = 'lookahead'                   # the default before it (pairs of the top 30 paths)
-ROBUST = tuple(dict.fromkeys((DEFAULT_METHOD, PREVIOUS, 'regret', 'entropy', TOLD_ALL)))
+def users(env: str) -> list[dict[str, Any]]:
+    """Return the study's simulated users on ``env``, as ``Cell`` fields (module docstring)."""
+    return [{'temperature': 0.3}, {'temperature': 1.0}, {'temperature': 3.0},
+            {'user_model': 'pstep', 'p': 0.85}, {'user_model': 'pstep', 'p': 0.7},
+            {'user_model': 'deterministic'}, {'indifference': INDIFFERENCE[env]}]
 
 
-def _conditions(env: str) -> list[tuple[float, float]]:
-    return [(0.3, 0.0), (3.0, 0.0), (1.0, INDIFFERENCE[env])]
-
-
-# cells in order of value per CPU second (the machine is shared): the default learner on
-# every user first, then the cheap variants, then the costly references (MH, Driver's Regret)
-ORDER = [
-    ('driver', ('lookahead-told', 'lookahead-nu0', 'lookahead-est-ratio', 'lookahead-ratio',
-                'lookahead-told-est-ratio'), 'main'),
-    ('mobile-s', DEFAULT_METHOD, 'main'), ('driver', DEFAULT_METHOD, 'main'),
-    ('mobile-s', DEFAULT_METHOD, 'other'), ('mobile-s', 'regret', 'other'),
-    ('driver', DEFAULT_METHOD, 'other'),
-    ('mobile-s', TOLD_ALL, ('main', 'other')), ('driver', TOLD_ALL, ('main', 'other')),
-    ('driver', PREVIOUS, ('main', 'other')), ('mobile-s', PREVIOUS, ('main', 'other')),
-    ('extended-driver', PREVIOUS, 'main'),
-    ('mobile-s', FIRST_VARIANTS, 'main'), ('driver', FIRST_VARIANTS, 'main'),
-    ('mobile-s', 'entropy', 'other'), ('extended-driver', DEFAULT_METHOD, 'main'),
-    ('mobile-s', 'sample-regret', 'main'), ('mobile-s', LOOKAHEAD_METHODS, 'main'),
-    ('driver', LOOKAHEAD_METHODS, 'main'), ('driver', 'regret', 'main'),
-    ('driver', 'regret', 'other'), ('extended-driver', 'regret', 'main'),
-    ('extended-driver', 'sample-regret', 'main'), ('driver', 'sample-regret', 'main'),
-    ('driver', 'entropy', 'main'), ('extended-driver', 'entropy', 'main'),
-    ('driver', 'entropy', 'other'),
-]
+# methods in order of value per CPU second (the machine is shared): the default first, the MH
+# learners (Entropy costs ~4x the others on Mobile-S, far more on Driver) last
+METHOD_ORDER = (DEFAULT_METHOD, 'regret', 'sample-regret', 'entropy')
 
 
 def _priority(c: Cell) -> tuple:
-    """Return the cell's place in ``ORDER`` (unlisted cells last), then a stable tiebreak."""
-    kind = 'main' if c.temperature == 1.0 and c.indifference == 0.0 else 'other'
-    for k, (env, methods, which) in enumerate(ORDER):
-        names = (methods,) if isinstance(methods, str) else methods
-        kinds = (which,) if isinstance(which, str) else which
-        if c.env == env and c.method in names and kind in kinds:
-            return (k, c.temperature, c.indifference)
-    return (len(ORDER), c.env, c.method)
+    """Cheapest environment first; in it the default, Regret, sample-regret, Entropy, variants."""
+    env = ENVIRONMENTS.index(c.env) if c.env in ENVIRONMENTS else len(ENVIRONMENTS)
+    rank = METHOD_ORDER.index(c.method) if c.method in METHOD_ORDER else len(METHOD_ORDER)
+    return (env, rank, c.user_model, c.temperature, c.p or 0.0, c.indifference, c.method)
 
 
-def plan(envs: Sequence[str], methods: Optional[Sequence[str]] = None,
-         runs: int = 200) -> list[Cell]:
+def plan(envs: Sequence[str], methods: Optional[Sequence[str]] = None, runs: int = 200,
+         variants: bool = False) -> list[Cell]:
     """
-    Return the study's cells in order of value, cheapest environment first.
+    Return the study's cells in order of value: every user × method, environment by environment.
 
-    Mobile-S's whole study, then Driver's default learner, its Regret, robustness and equal
-    answers, then the other variants, Driver's MH cells (the costliest) and Extended Driver.
-    Equal answers on Driver are studied with the default learner only (Entropy's and
-    Regret's cells there would cost ~25 CPU-min more).
+    ``methods`` defaults to the default learner, Regret, sample-regret and Entropy; with
+    ``variants`` the study's lookahead variants (``STUDY_METHODS``) are added on the logistic
+    T = 1 user (the ablation of ``docs/learners.md``).
     """
-    names = list(methods) if methods else list(BASELINES + LOOKAHEAD_METHODS)
+    names = list(dict.fromkeys(methods or METHOD_ORDER))
     cells: list[Cell] = []
     for env in (e for e in ENVIRONMENTS if e in envs):
-        if env == 'extended-driver':
-            cells += [Cell(env, m, runs=runs) for m in
-                      (methods or dict.fromkeys((DEFAULT_METHOD, PREVIOUS, 'regret',
-                                                 'sample-regret', 'entropy')))]
-            continue
-        cells += [Cell(env, m, runs=runs) for m in names]
-        cells += [Cell(env, m, temperature=t, indifference=d, runs=runs)
-                  for t, d in _conditions(env) for m in ROBUST
-                  if d == 0.0 or env == 'mobile-s' or m in (DEFAULT_METHOD, PREVIOUS)]
+        cells += [Cell(env, m, runs=runs, **u) for u in users(env) for m in names]
+        if variants:
+            cells += [Cell(env, m, runs=runs) for m in STUDY_METHODS if m not in names]
     return sorted(cells, key=_priority)
 
 
 def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
               methods: Optional[Sequence[str]] = None, only_cached: bool = False,
               log: Callable[[str], None] = print, shard: tuple[int, int] = (0, 1),
-              reproduction: Optional[FsPath] = None) -> dict[str, Any]:
+              reproduction: Optional[FsPath] = None, variants: bool = False
+              ) -> dict[str, Any]:
     """
     Compute (or load) every cell and write ``results.json`` and ``report.md`` to ``out``.
 
@@ -290,7 +274,8 @@ def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
     scenarios: dict[str, Scenario] = {}
     shared = {} if reproduction is None else reproduction_records(reproduction.parent / 'cache',
                                                                   envs)
-    for pos, cell in enumerate(plan(envs, methods, runs)):
+    cells = plan(envs, methods, runs, variants)
+    for pos, cell in enumerate(cells):
         mine = pos % shard[1] == shard[0] and not only_cached
         borrowed = shared.get((cell.env, cell_config(cell)))
         if not mine and borrowed is None and not (cache / f'{cell.key}.json').exists():
@@ -301,7 +286,7 @@ def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
         recs = cell_records(scen, cell, cache, jobs, log, borrowed)
         if mine:
             save_planner_memo(scen, cache)
-        results['cells'].append({**cell.__dict__, **summarise_cell(recs)})
+        results['cells'].append({**cell.__dict__, 'user': cell.user, **summarise_cell(recs)})
     out.mkdir(parents=True, exist_ok=True)
     from pref_learning_ros.experiments.learner_tables import add_tests, reproduction_rows
     if reproduction is not None and reproduction.exists():
@@ -309,7 +294,7 @@ def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
         results['reproduction'] = reproduction_rows(
             json.loads(reproduction.read_text()),
             json.loads(abl.read_text()) if abl.exists() else None)
-    add_tests(results, cache, plan(envs, methods, runs))
+    add_tests(results, cache, cells)
     (out / 'results.json').write_text(json.dumps(results, indent=1))
     (out / 'report.md').write_text(render_report(results))
     return results

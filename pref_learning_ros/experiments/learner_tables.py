@@ -4,9 +4,10 @@ Figures and tables of the learner study (``learner_study``): pure functions over
 A cell's figures: per-question median and mean path error, the first question from which the
 median stays 0, final median/mean, mean easiness, questions to converge (the first question
 from which a run's path error stays 0, or ≤ 0.01; ``K + 1`` if it never does) and, for
-learners with a stopping figure, the stopping-rule table. ``add_tests`` puts two-sided
-Mann–Whitney p-values of the final path error against Entropy and the paper's Regret on the
-same users.
+learners with a stopping figure, the stopping-rule tables (the expected-regret figure of
+issue 12, and the promise of issue 23: P(path error > τ) < 0.1). ``add_tests`` puts two-sided
+Mann–Whitney p-values of the final path error against the default learner, Entropy and the
+paper's Regret on the same users.
 """
 
 from __future__ import annotations
@@ -16,9 +17,11 @@ from pathlib import Path as FsPath
 from typing import Any, Optional, Sequence
 
 import numpy as np
+from pref_learning_ros.core.lookahead_model import STOP_CHANCE, STOP_TAUS
 from scipy import stats
 
 TAUS = (0.1, 0.05, 0.02, 0.01)
+REFERENCES = ('regret', 'entropy', 'sample-regret')     # what the default is tested against
 
 
 def median_zero_from(medians: Sequence[float]) -> int | None:
@@ -77,7 +80,25 @@ def summarise_cell(recs: list[dict[str, Any]]) -> dict[str, Any]:
            'same_answers': int(sum(r['answers'].count('=') for r in recs))}
     if 'open_regret' in recs[0]:
         out['stopping'] = stopping_table(pe, np.array([r['open_regret'] for r in recs]))
+    if 'exceed' in recs[0]:
+        out['promise'] = promise_table(pe, np.array([r['exceed'] for r in recs], dtype=float))
     return out
+
+
+def promise_table(errors: np.ndarray, exceed: np.ndarray, taus: Sequence[float] = STOP_TAUS,
+                  chance: float = STOP_CHANCE) -> list[dict[str, Any]]:
+    """
+    Return the learner's stop at each τ: the first k with P(path error > τ) < ``chance``.
+
+    ``exceed`` is (runs, K, len(taus)), the posterior probabilities the runs recorded. The
+    promise holds at τ when at most ``chance`` of the stopped runs end with an error above τ.
+    """
+    rows = []
+    for i, tau in enumerate(taus):
+        (row,) = stopping_table(errors, exceed[:, :, i] / chance * tau, (tau,))
+        share = row['error_above_tau_share']
+        rows.append({**row, 'holds': None if share is None else bool(share <= chance)})
+    return rows
 
 
 def _final(cache: FsPath, key: str) -> np.ndarray | None:
@@ -94,17 +115,38 @@ def mann_whitney(a: np.ndarray, b: np.ndarray) -> float:
     return float(stats.mannwhitneyu(a, b, alternative='two-sided').pvalue)
 
 
+def _user_key(c: Any) -> tuple:
+    get = c.get if isinstance(c, dict) else (lambda k, d=None: getattr(c, k, d))
+    return (get('env'), get('user_model', 'logistic'), get('temperature'), get('p'),
+            get('indifference'))
+
+
 def add_tests(results: dict[str, Any], cache: FsPath, cells: Sequence[Any]) -> None:
-    """Add ``p_vs_entropy`` / ``p_vs_regret`` (final path error) to every computed cell."""
-    by_cond = {(c.env, c.temperature, c.indifference, c.method): c for c in cells}
+    """
+    Add Mann–Whitney p-values of the final path error, on the same users, to every cell.
+
+    ``p_vs_entropy`` / ``p_vs_regret`` against those methods, and ``p_vs_default`` against the
+    default learner (``results['default_method']``), each None where either cell is missing.
+    """
+    by_cond = {(_user_key(c), c.method): c for c in cells}
+    finals: dict[str, Optional[np.ndarray]] = {}
+
+    def final(user: tuple, method: str) -> Optional[np.ndarray]:
+        cell = by_cond.get((user, method))
+        if cell is None:
+            return None
+        if cell.key not in finals:
+            finals[cell.key] = _final(cache, cell.key)
+        return finals[cell.key]
+
     for row in results['cells']:
-        mine = _final(cache, by_cond[(row['env'], row['temperature'], row['indifference'],
-                                      row['method'])].key)
-        for ref in ('entropy', 'regret'):
-            other = by_cond.get((row['env'], row['temperature'], row['indifference'], ref))
-            theirs = None if other is None else _final(cache, other.key)
-            row[f'p_vs_{ref}'] = (None if mine is None or theirs is None or ref == row['method']
-                                  else mann_whitney(mine, theirs))
+        user = _user_key(row)
+        mine = final(user, row['method'])
+        for label, ref in (('entropy', 'entropy'), ('regret', 'regret'),
+                           ('default', results['default_method'])):
+            theirs = final(user, ref)
+            row[f'p_vs_{label}'] = (None if mine is None or theirs is None
+                                    or ref == row['method'] else mann_whitney(mine, theirs))
 
 
 def _p(x: Any) -> str:
@@ -126,42 +168,6 @@ def ablation_table(cells: list[dict[str, Any]]) -> list[str]:
         lines.append(f"| {c['env']} | `{c['method']}` | {_f(c['median_zero_from'])} | "
                      f"{_f(c['final_median'])} | {_f(c['final_mean'])} | {_f(c['easiness'], 3)} | "
                      f"{_p(c['p_vs_entropy'])} | {_p(c['p_vs_regret'])} |")
-    return lines
-
-
-def robustness_table(cells: list[dict[str, Any]]) -> list[str]:
-    lines = ['| env | user T | method | final median | final mean | p vs Entropy | p vs Regret |',
-             '|---|---|---|---|---|---|---|']
-    for c in cells:
-        lines.append(f"| {c['env']} | {c['temperature']:g} | `{c['method']}` | "
-                     f"{_f(c['final_median'])} | {_f(c['final_mean'])} | "
-                     f"{_p(c['p_vs_entropy'])} | {_p(c['p_vs_regret'])} |")
-    return lines
-
-
-def equal_table(cells: list[dict[str, Any]], base: dict[tuple, dict[str, Any]]) -> list[str]:
-    lines = ['| env | δ | method | "same" answers | questions to error 0: mean (δ = 0) | '
-             'median (δ = 0) | to error ≤ 0.01: mean (δ = 0) | final mean (δ = 0) |',
-             '|---|---|---|---|---|---|---|---|']
-    for c in cells:
-        b = base.get((c['env'], c['method']), {})
-        lines.append(f"| {c['env']} | {c['indifference']:g} | `{c['method']}` | "
-                     f"{c['same_answers']} | {_f(c['converge_mean'], 3)} "
-                     f"({_f(b.get('converge_mean'), 3)}) | {_f(c['converge_median'])} "
-                     f"({_f(b.get('converge_median'))}) | {_f(c['converge01_mean'], 3)} "
-                     f"({_f(b.get('converge01_mean'), 3)}) | {_f(c['final_mean'])} "
-                     f"({_f(b.get('final_mean'))}) |")
-    return lines
-
-
-def stopping_lines(cells: list[dict[str, Any]]) -> list[str]:
-    lines = ['| env | τ | runs that stopped | mean stop question | stopped with error > τ | '
-             'mean error at stop |', '|---|---|---|---|---|---|']
-    for c in cells:
-        for s in c.get('stopping', []):
-            lines.append(f"| {c['env']} | {s['tau']:g} | {_f(s['stopped_share'], 3)} | "
-                         f"{_f(s['mean_stop_question'], 3)} | {_f(s['error_above_tau_share'], 3)} "
-                         f"| {_f(s['mean_error_at_stop'])} |")
     return lines
 
 
@@ -198,38 +204,94 @@ def reproduction_table(rows: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def verdict(rows: list[dict[str, Any]], default: str, figure: str) -> str:
+    """
+    Return how the default does on ``figure`` (final_mean / final_median) among ``rows``.
+
+    ``best`` (lowest, or equal to the lowest), ``tied`` (a lower method, but Mann–Whitney
+    p ≥ 0.05 of the two) or ``worse``, with the lowest method's figure and p.
+    """
+    mine = next((r for r in rows if r['method'] == default), None)
+    others = [r for r in rows if r['method'] != default]
+    if mine is None or not others:
+        return '—'
+    best = min(others, key=lambda r: r[figure])
+    if mine[figure] <= best[figure]:
+        return 'best'
+    p = best.get('p_vs_default')
+    word = 'tied' if p is not None and p >= 0.05 else 'worse'
+    return f"{word}: `{best['method']}` {_f(best[figure])}, p = {_p(p)}"
+
+
+def main_tables(cells: list[dict[str, Any]], default: str) -> list[str]:
+    """Per environment: every user × method, and the default's verdict on mean and median."""
+    out: list[str] = []
+    head = ['| user | method | median 0 from k | median at 10 | mean at 10 | easiness | '
+            'p vs default |', '|---|---|---|---|---|---|---|']
+    for env in dict.fromkeys(c['env'] for c in cells):
+        mine = [c for c in cells if c['env'] == env]
+        out += [f'### {env}', '', *head]
+        verdicts = []
+        for user in dict.fromkeys(c['user'] for c in mine):
+            rows = sorted((c for c in mine if c['user'] == user),
+                          key=lambda c: (c['method'] != default, c['method']))
+            for c in rows:
+                out.append(f"| {user} | `{c['method']}` | {_f(c['median_zero_from'])} | "
+                           f"{_f(c['final_median'])} | {_f(c['final_mean'])} | "
+                           f"{_f(c['easiness'], 3)} | {_p(c.get('p_vs_default'))} |")
+            verdicts.append(f"| {user} | {verdict(rows, default, 'final_median')} | "
+                            f"{verdict(rows, default, 'final_mean')} |")
+        out += ['', f'The default (`{default}`) at question 10:', '',
+                '| user | median | mean |', '|---|---|---|', *verdicts, '']
+    return out
+
+
+def promise_lines(cells: list[dict[str, Any]]) -> list[str]:
+    lines = ['| env | user | τ | runs that stopped | mean stop question | '
+             'stopped with error > τ | promise (≤ 0.1) |', '|---|---|---|---|---|---|---|']
+    for c in cells:
+        for s in c.get('promise', []):
+            held = {None: '—', True: 'holds', False: '**fails**'}[s['holds']]
+            lines.append(f"| {c['env']} | {c['user']} | {s['tau']:g} | "
+                         f"{_f(s['stopped_share'], 3)} | {_f(s['mean_stop_question'], 3)} | "
+                         f"{_f(s['error_above_tau_share'], 3)} | {held} |")
+    return lines
+
+
 def render_report(results: dict[str, Any]) -> str:
-    """Return ``report.md``: the ablation, robustness, equal-answer and stopping tables."""
+    """Return ``report.md``: default against the references per user, stop, variants."""
     envs = ('mobile-s', 'driver', 'extended-driver')
+    default = results['default_method']
 
     def order(c: dict[str, Any]) -> tuple:
         env = envs.index(c['env']) if c['env'] in envs else 9
-        return (env, c['temperature'], c['indifference'], c['method'])
+        return (env, c.get('user_model', 'logistic'), c['temperature'], c.get('p') or 0.0,
+                c['indifference'], c['method'])
 
     cells = sorted(results['cells'], key=order)
-    main = [c for c in cells if c['temperature'] == 1.0 and c['indifference'] == 0.0]
-    robust = [c for c in cells if c['temperature'] != 1.0]
-    equal = [c for c in cells if c['indifference'] > 0]
-    base = {(c['env'], c['method']): c for c in main}
-    default = [c for c in main if c['method'] == results['default_method']]
-    out = ['# Learner study (issue 12)', '',
+    main = [c for c in cells if c['method'] in (default,) + REFERENCES]
+    variants = [c for c in cells if c['method'] not in (default,) + REFERENCES]
+    base = [c for c in cells if c.get('user_model', 'logistic') == 'logistic'
+            and c['temperature'] == 1.0 and c['indifference'] == 0.0]
+    ablation = [c for c in base if c in variants or c['method'] in (default,) + REFERENCES]
+    out = ['# Learner study (issues 12 and 23)', '',
            f"{results['runs']} runs × 10 questions, seed 0, the same users (`run_streams`) for "
-           f"every method; default learner `{results['default_method']}`. Path error is the "
-           'min-normalised error of the path the learner would drive after each answer; '
-           'p-values are two-sided Mann–Whitney tests of the final path error on the same users.',
-           '', '## Ablation (user temperature 1, no "same" answers)', '', *ablation_table(main),
-           '', '## Robustness (user temperature not told to the learner)', '',
-           *robustness_table(robust), '',
-           '## Equal answers (the user says "same" when |Δu| < δ)', '',
-           *equal_table(equal, base), '',
-           f"## Stopping rule of `{results['default_method']}` (temperature 1)", '',
-           "The stopping figure is the posterior expected excess regret of the learner's path. "
-           'Each run stops at its first question with figure < τ.', '',
-           *stopping_lines(default), '']
+           f"every method; default learner `{default}`, never told the user's model. Path "
+           'error is the min-normalised error of the path the learner would drive after each '
+           'answer; p-values are two-sided Mann–Whitney tests of the final path error on the '
+           'same users. A p-step user at p gives the Regret learner that p.', '',
+           "## The default against the paper's Regret, Entropy and sample-regret", '',
+           *main_tables(main, default),
+           f'## The stop of `{default}`: P(path error > τ) < 0.1', '',
+           'Each run stops at its first question at which the posterior probability (over '
+           'weights, temperatures and lapse rates) that the path error exceeds τ is below '
+           '0.1; the promise holds where at most 10 % of the stopped runs end above τ.', '',
+           *promise_lines([c for c in cells if c['method'] == default]), '']
+    if len(ablation) > len(REFERENCES) + 1:
+        out += ["## Ablation: the study's lookahead variants (logistic T = 1)", '',
+                *ablation_table(ablation), '']
     if results.get('reproduction'):
         out += ["## The paper's methods in the reproduction (same seed, runs and users)", '',
-                'From `reports/reproduction/results.json`: the reference for cells the study '
-                'did not recompute (the MH learners on Driver and Extended Driver cost '
-                'hours of CPU on this machine).', '',
+                'From `reports/reproduction/results.json`.', '',
                 *reproduction_table(results['reproduction']), '']
     return '\n'.join(out)

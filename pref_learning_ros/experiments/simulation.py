@@ -16,6 +16,7 @@ from pref_learning_ros.core.bank import Bank
 from pref_learning_ros.core.derived_answers import derived_choice
 from pref_learning_ros.core.learning import Learner, Query
 from pref_learning_ros.core.lookahead import LookaheadLearner, VARIANTS
+from pref_learning_ros.core.lookahead_model import STOP_TAUS
 from pref_learning_ros.core.methods import (BANK_METHODS, DEFAULT_METHOD, LOOKAHEAD_METHODS,
                                             SAMPLE_METHODS)
 from pref_learning_ros.core.metrics import (easiness, normalised_path_error, path_error,
@@ -200,6 +201,8 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int, derived: bool 
                            'optimum_nonpositive': bool(int(sense) * u_star <= 0),
                            'queries': [], 'answers': [], 'estimates': [], 'fallbacks': 0,
                            **{m: [] for m in metrics}}
+    if hasattr(learner, 'exceed_probability'):     # P(path error > τ) per τ of STOP_TAUS
+        rec['exceed'] = []
     u_est, w_hats = [], []
     for _ in range(cfg.iterations):
         q = learner.select()
@@ -219,6 +222,8 @@ def run_once(scenario: Scenario, cfg: SimulationConfig, run: int, derived: bool 
         rec['estimates'].append(w_hat.tolist())
         if 'open_regret' in rec:
             rec['open_regret'].append(learner.open_regret)
+        if 'exceed' in rec:
+            rec['exceed'].append([learner.exceed_probability(t) for t in STOP_TAUS])
     todo = [k for k, u in enumerate(u_est) if u is None]
     if todo:
         planned = optimal_utilities(planner, np.array([w_hats[k] for k in todo]), w_u, sense)

@@ -28,7 +28,8 @@ def declare_learner_parameters(node: Node) -> dict[str, Any]:
         ('p', scen.p, 'probability that an answer is right (p-model); must be > 0.5',
          (0.5, 1.0, False)),
         ('max_iterations', 10, 'number of answers to collect', (1, 100000, True)),
-        ('stop_threshold', 0.0, 'stop early once the open regret falls below this (0: never)',
+        ('stop_threshold', 0.0, 'stop early at this path error tau (lookahead: once the chance '
+         'of an error above tau is below 1 in 10; others: open regret below tau; 0: never)',
          (0.0, 1e9, False)),
         ('request_block', 50, 'weights per planner request while building Ω',
          (1, 100000, True)),

@@ -11,6 +11,7 @@ import time
 from typing import Any, Optional
 
 import numpy as np
+from pref_learning_ros.core.stopping import promise
 
 LETTERS = 'AB='                    # status letter of choice 0 (A), 1 (B), 2 (about the same)
 
@@ -116,6 +117,9 @@ def status_doc(node: Any) -> dict[str, Any]:
     else:
         doc['query_id'] = s.current.id if s.current else None
         doc['open_regret'] = float(s.open_regret)
+        said = promise(s.learner, node.stop_threshold)     # the stop's promise, in words
+        if said:
+            doc['stop_promise'] = said
         doc['answers'] = ''.join(LETTERS[a.choice] for a in s.learner.history)
         if s.done:
             doc['reason'] = s.reason

@@ -209,7 +209,7 @@ def study_lines(study: FsPath) -> list[str]:
     reads its results rather than running it; a missing file is said, not skipped silently.
     """
     from pref_learning_ros.experiments.learner_tables import render_report
-    head = ['## Learner study (issue 12)', '']
+    head = ['## Learner study (issues 12 and 23)', '']
     try:
         doc = json.loads(study.read_text())
     except (OSError, ValueError) as exc:
