@@ -266,7 +266,8 @@ def test_methods_registered():
                            'sample-regret', 'lookahead')
     assert DEFAULT_METHOD == 'lookahead' and LOOKAHEAD_METHODS == (DEFAULT_METHOD,) + STUDY_METHODS
     assert not set(STUDY_METHODS) & set(ALL_METHODS) and len(STUDY_METHODS) == 12
-    assert VARIANTS[DEFAULT_METHOD].lapses == (0.0, 0.05, 0.15, 0.3, 0.6)
+    st = VARIANTS[DEFAULT_METHOD]
+    assert st.lapses == (0.0, 0.02, 0.05, 0.15, 0.3, 0.6) and sum(st.lapse_prior) == 1.0
 
 
 def test_candidate_pairs_never_offer_a_path_without_a_weight():

@@ -87,6 +87,8 @@ def _naive_lookahead(bank, settings, rows):
     lapses = np.array(settings.lapses)
     w, s = bank.weights, int(bank.sense)
     log_post = np.zeros((bank.size, len(temps), len(lapses)))
+    if settings.lapse_prior is not None:
+        log_post += np.log(settings.lapse_prior)
     for fa, fb, choice in rows:
         ua, ub = s * (w @ fa), s * (w @ fb)
         log_post += answer_loglik((ua - ub)[:, None], np.maximum(abs(ua), abs(ub))[:, None],

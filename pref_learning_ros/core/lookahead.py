@@ -340,13 +340,16 @@ class LookaheadLearner:
         self._pending = None
 
 
-# the lapse grid of the default: ε = 0.3 and 0.6 are the p-step users at p = 0.85 and 0.7
-LAPSES = (0.0, 0.05, 0.15, 0.3, 0.6)
+# the default's lapse grid and prior: most answers careful (0.6 of the prior on ε ≤ 0.02), up
+# to the p-step users at p = 0.85 and 0.7 (ε = 0.3, 0.6); chosen on Mobile-S (docs/learners.md)
+LAPSES = (0.0, 0.02, 0.05, 0.15, 0.3, 0.6)
+LAPSE_PRIOR = (0.3, 0.3, 0.15, 0.1, 0.1, 0.05)
 
 # one LookaheadSettings per method name of methods.LOOKAHEAD_METHODS: the public default, then
 # the learner study's variants (methods.STUDY_METHODS), which the CLI and the node do not offer
 VARIANTS: dict[str, LookaheadSettings] = {
-    'lookahead': LookaheadSettings(top_paths=100, kernel='pruned', lapses=LAPSES),
+    'lookahead': LookaheadSettings(top_paths=100, kernel='pruned', lapses=LAPSES,
+                                   lapse_prior=LAPSE_PRIOR),
     'lookahead-top30': LookaheadSettings(),
     'lookahead-told': LookaheadSettings(temperatures=(1.0,), nu=0.0),
     'lookahead-nu0': LookaheadSettings(nu=0.0),

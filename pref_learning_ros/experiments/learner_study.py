@@ -62,7 +62,9 @@ class Cell:
 
     @property
     def key(self) -> str:
-        text = json.dumps([CACHE_VERSION, self.__dict__], sort_keys=True)
+        from pref_learning_ros.core.lookahead import VARIANTS     # a changed setting: new key
+        text = json.dumps([CACHE_VERSION, self.__dict__, repr(VARIANTS.get(self.method))],
+                          sort_keys=True)
         return (f'{self.env}-{self.method}-{self.user.replace(" ", "-")}-'
                 + hashlib.sha256(text.encode()).hexdigest()[:12])
 
