@@ -91,3 +91,30 @@ def test_derived_core_run_differs_from_the_stream_run_only_in_the_answer_source(
     assert derived['true_weights'] == stream['true_weights']
     assert derived['queries'][0] == stream['queries'][0]
     assert derived == run_once(scen, cfg, 1, derived=True)
+
+
+def _status_of(learner, stop_threshold):
+    from types import SimpleNamespace
+
+    from pref_learning_ros.core.session import Session
+    from pref_learning_ros.nodes.learner_support import status_doc
+    node = SimpleNamespace(session=Session(learner, 10, stop_threshold), state='asking',
+                           max_iterations=10, failed=None, waiting=None, build_s=None,
+                           replies=[], requests=[], _t_query=None, ack=0, accepted=0,
+                           rejected=0, dropped=0, heartbeat=0, instance='x', journal=None,
+                           cfg={}, nav=None, latencies_ms=[], _last='',
+                           stop_threshold=stop_threshold)
+    return status_doc(node)
+
+
+def test_status_says_the_stop_promise_in_words():
+    """The lookahead learner's status carries its stop's promise; the paper's learner none."""
+    from pref_learning_ros.core.learning import Learner
+    from pref_learning_ros.core.lookahead import LookaheadLearner, VARIANTS
+    from test_lookahead import small_bank
+    bank = small_bank(n=30, seed=9)
+    doc = _status_of(LookaheadLearner(bank, VARIANTS['lookahead']), 0.05)
+    assert doc['stop_promise'] == ('at most 1 in 10 chance the path is more than 5 % worse '
+                                   'than your best')
+    assert 'stop_promise' not in _status_of(LookaheadLearner(bank, VARIANTS['lookahead']), 0.0)
+    assert 'stop_promise' not in _status_of(Learner(bank), 0.05)
