@@ -5,6 +5,12 @@ ROS-free (standard library only), so it is tested without a ROS graph; ``nodes/c
 fills a ``ConsoleState`` from the learner's topics and publishes what ``check_answer`` lets
 through. Requests are refused (403) when they come from another origin (``Origin`` or
 ``Sec-Fetch-Site``), name another host (DNS rebinding), or lack the token when one is set.
+
+Bounded against hostile clients: at most ``MAX_CONNECTIONS`` connections are served at once
+(one thread each; beyond, a 503 at once, no thread), every socket read and write times out
+after ``READ_TIMEOUT`` seconds (a partial body or an idle connection is dropped), a bad
+``Content-Length`` or body is a 400, and the state is encoded once per version, whatever the
+number of clients. An error in a handler is one line on stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ import hmac
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 import json
 import pathlib
+import sys
 import threading
 from typing import Any, Callable, Optional
 from urllib.parse import parse_qs, urlsplit
@@ -26,6 +33,8 @@ PUBLIC = ('/console.js', '/console.css')      # static code and style: no token 
 LOCAL_HOSTS = ('127.0.0.1', 'localhost', '::1')
 WORDS = {'a': 'A', 'b': 'B', 'same': 'same', 'undo': 'undo'}
 MAX_BODY = 1024
+MAX_CONNECTIONS = 256          # served at once (the SSE streams among them)
+READ_TIMEOUT = 10.0            # seconds a socket read or write may wait
 CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
        "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'none'")
 
@@ -41,6 +50,7 @@ class ConsoleState:
         self._cond = threading.Condition()
         self._doc: dict[str, Any] = {}
         self._version = 0
+        self._encoded: tuple[int, bytes] = (-1, b'')
         self.closed = False
 
     def update(self, **fields: Any) -> int:
@@ -54,6 +64,14 @@ class ConsoleState:
     def snapshot(self) -> tuple[int, dict[str, Any]]:
         with self._cond:
             return self._version, dict(self._doc)
+
+    def encoded(self) -> tuple[int, bytes]:
+        """Return the version and its JSON (``{"version": v, ...}``), encoded once per version."""
+        with self._cond:
+            if self._encoded[0] != self._version:
+                doc = {'version': self._version, **self._doc}
+                self._encoded = (self._version, json.dumps(doc, default=str).encode())
+            return self._encoded
 
     def wait(self, seen: int, timeout: float) -> tuple[int, dict[str, Any]]:
         """Return as soon as the version differs from ``seen`` (or after ``timeout``)."""
@@ -101,17 +119,17 @@ class ConsoleServer:
 
     def __init__(self, state: ConsoleState, submit: Callable[[str], None],
                  host: str = '127.0.0.1', port: int = 8080, token: str = '',
-                 keepalive: float = 10.0) -> None:
+                 keepalive: float = 10.0, read_timeout: float = READ_TIMEOUT,
+                 max_connections: int = MAX_CONNECTIONS) -> None:
         if host not in LOCAL_HOSTS and not token:
             raise ValueError(f'serving on {host!r} (beyond localhost) needs a token')
         self.state, self.submit, self.token = state, submit, token
-        self.keepalive = keepalive
+        self.keepalive, self.read_timeout = keepalive, read_timeout
         try:
-            self.httpd = ThreadingHTTPServer((host, port), _handler(self))
+            self.httpd = BoundedHTTPServer((host, port), _handler(self), max_connections)
         except OSError as exc:
             raise ValueError(f'cannot serve on {host}:{port}: {exc.strerror}; set the port '
                              'parameter (0 picks a free one)') from None
-        self.httpd.daemon_threads = True
         self.host, self.port = host, self.httpd.server_address[1]
         self._thread: Optional[threading.Thread] = None
         self.refused = 0
@@ -139,9 +157,58 @@ class ConsoleServer:
             self._thread.join(timeout=5)
 
 
+class BoundedHTTPServer(ThreadingHTTPServer):
+    """A thread per connection, at most ``max_connections`` at once; errors in one line."""
+
+    daemon_threads = True
+    request_queue_size = 128          # the listen backlog (5 by default): accept, then refuse
+
+    def __init__(self, address: tuple[str, int], handler: type, max_connections: int) -> None:
+        super().__init__(address, handler)
+        self.max_connections = max_connections
+        self._slots = threading.BoundedSemaphore(max_connections)
+        self.busy = 0                 # connections refused (503) because all slots were taken
+        self.errors = 0               # handler errors (each one line on stderr)
+
+    def process_request(self, request: Any, client_address: Any) -> None:
+        if not self._slots.acquire(blocking=False):
+            self.busy += 1
+            try:
+                request.settimeout(1.0)
+                body = b'{"error": "the console is serving too many connections"}'
+                request.sendall(b'HTTP/1.1 503 Service Unavailable\r\nConnection: close\r\n'
+                                b'Content-Type: application/json\r\nContent-Length: '
+                                + str(len(body)).encode() + b'\r\n\r\n' + body)
+            except OSError:
+                pass
+            self.shutdown_request(request)
+            return
+        try:
+            super().process_request(request, client_address)
+        except Exception:  # noqa: B902 - no thread started: give the slot back, then raise
+            self._slots.release()
+            raise
+
+    def process_request_thread(self, request: Any, client_address: Any) -> None:
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self._slots.release()
+
+    def handle_error(self, request: Any, client_address: Any) -> None:
+        """Say a handler's error in one line (a client that went away is no traceback)."""
+        self.errors += 1
+        exc = sys.exc_info()[1]
+        if isinstance(exc, OSError):          # reset, broken pipe, timeout: the client left
+            return
+        print(f'console: error serving {client_address[0]}: {type(exc).__name__}: '
+              f"{' '.join(str(exc).split())[:200]}", file=sys.stderr, flush=True)
+
+
 def _handler(server: ConsoleServer) -> type:
     class Handler(ConsoleHandler):
         console = server
+        timeout = server.read_timeout
     return Handler
 
 
@@ -151,6 +218,7 @@ class ConsoleHandler(BaseHTTPRequestHandler):
     console: ConsoleServer
     protocol_version = 'HTTP/1.1'
     server_version = 'pref-learning-console'
+    head_only = False
 
     def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 - the base's name
         """Keep the operator's terminal quiet: the node logs what matters."""
@@ -183,7 +251,8 @@ class ConsoleHandler(BaseHTTPRequestHandler):
         self.send_header('X-Content-Type-Options', 'nosniff')
         self.send_header('Referrer-Policy', 'no-referrer')
         self.end_headers()
-        self.wfile.write(body)
+        if not self.head_only:
+            self.wfile.write(body)
 
     def _json(self, status: int, doc: Any) -> None:
         self._send(status, json.dumps(doc).encode(), 'application/json')
@@ -203,11 +272,15 @@ class ConsoleHandler(BaseHTTPRequestHandler):
             name, ctype = FILES[route]
             return self._send(200, (WEB_DIR / name).read_bytes(), ctype)
         if route == '/state':
-            version, doc = self.console.state.snapshot()
-            return self._json(200, {'version': version, **doc})
+            return self._send(200, self.console.state.encoded()[1], 'application/json')
         if route == '/events':
             return self._events()
         return self._refuse(404, f'no such page {route!r}')
+
+    def do_HEAD(self) -> None:  # noqa: N802 - http.server's name
+        """Answer as GET would, headers only."""
+        self.head_only = True
+        self.do_GET()
 
     def do_POST(self) -> None:  # noqa: N802 - http.server's name
         """Take ``{"query_id": k, "answer": "A"}`` on ``/answer``, checked, then sent."""
@@ -219,7 +292,10 @@ class ConsoleHandler(BaseHTTPRequestHandler):
         if bad is None and not self.headers.get('Content-Type', '').startswith(
                 'application/json'):
             bad = (415, 'an answer is JSON')
-        length = int(self.headers.get('Content-Length') or 0)
+        given = (self.headers.get('Content-Length') or '0').strip()
+        length = int(given) if given.isascii() and given.isdigit() and len(given) < 10 else -1
+        if bad is None and length < 0:
+            bad = (400, f'Content-Length must be a number of bytes, got {given[:20]!r}')
         if bad is None and not 0 < length <= MAX_BODY:
             bad = (413, f'an answer is 1 to {MAX_BODY} bytes')
         if bad is not None:
@@ -227,6 +303,10 @@ class ConsoleHandler(BaseHTTPRequestHandler):
             return self._refuse(*bad)
         try:
             body = json.loads(self.rfile.read(length))
+        except (ValueError, RecursionError) as exc:   # not JSON, not UTF-8, or nested deeply
+            self.close_connection = True
+            return self._refuse(400, f'an answer is a JSON object ({type(exc).__name__})')
+        try:
             if not isinstance(body, dict):
                 raise AnswerRefused('an answer is a JSON object')
             text = check_answer(self.console.state.snapshot()[1], body.get('query_id'),
@@ -243,16 +323,18 @@ class ConsoleHandler(BaseHTTPRequestHandler):
         self.send_header('Connection', 'close')
         self.end_headers()
         self.close_connection = True
+        if self.head_only:
+            return
         state, seen = self.console.state, -1
         try:
             while not state.closed:
-                version, doc = state.wait(seen, self.console.keepalive)
+                state.wait(seen, self.console.keepalive)
+                version, data = state.encoded()
                 if version == seen:
                     self.wfile.write(b': keepalive\n\n')
                 else:
-                    data = json.dumps({'version': version, **doc})
-                    self.wfile.write(f'id: {version}\nevent: state\ndata: {data}\n\n'.encode())
+                    self.wfile.write(b'id: %d\nevent: state\ndata: %s\n\n' % (version, data))
                     seen = version
                 self.wfile.flush()
-        except (BrokenPipeError, ConnectionResetError):
+        except OSError:                # the client went away (reset, broken pipe, timeout)
             pass

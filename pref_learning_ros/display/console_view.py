@@ -12,7 +12,7 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 from pref_learning_ros.display.console_server import ConsoleState
-from pref_learning_ros.display.scene import COLOURS, path_json, rects_of, scene_of
+from pref_learning_ros.display.scene import coarsen, COLOURS, path_json, rects_of, scene_of
 from pref_learning_ros.display.wording import (describe, feature_kinds, vector_of,
                                                zones_that_differ)
 from pref_learning_ros.environments.base import Scenario
@@ -93,7 +93,8 @@ class ConsoleView:
         """Draw the planner's map instead of the scenario file's obstacles."""
         occ = np.asarray(occupied) > 0
         h, w = occ.shape
-        self.scene = {**self.scene, 'obstacles': rects_of(occ, resolution, origin),
+        drawn, cell = coarsen(occ, resolution)          # bounded, whatever the map's size
+        self.scene = {**self.scene, 'obstacles': rects_of(drawn, cell, origin),
                       'bounds': [origin[0], origin[1], origin[0] + w * resolution,
                                  origin[1] + h * resolution]}
         self.state.update(scene=self.scene)

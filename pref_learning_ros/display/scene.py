@@ -20,6 +20,27 @@ COLOURS = {'A': '#1f6fd1', 'B': '#e8590c', 'learned': '#2b8a3e', 'other': '#7b2c
 Scene = dict[str, Any]
 
 
+MAX_SCENE_SIDE = 256     # cells per side of a map drawn on the page (a larger one is coarsened)
+
+
+def coarsen(mask: np.ndarray, cell: float, max_side: int = MAX_SCENE_SIDE
+            ) -> tuple[np.ndarray, float]:
+    """
+    Return ``mask[y, x]`` max-pooled to at most ``max_side`` cells a side, and the new cell size.
+
+    A coarse cell is true when any of its cells is, so an obstacle never disappears from the
+    drawing; what the page gets is bounded (a 2000 x 2000 map was 63 MB of state).
+    """
+    m = np.asarray(mask, dtype=bool)
+    k = max(1, -(-max(m.shape) // max_side))
+    if k == 1:
+        return m, cell
+    h, w = -(-m.shape[0] // k) * k, -(-m.shape[1] // k) * k
+    padded = np.zeros((h, w), dtype=bool)
+    padded[:m.shape[0], :m.shape[1]] = m
+    return padded.reshape(h // k, k, w // k, k).any(axis=(1, 3)), cell * k
+
+
 def rects_of(mask: np.ndarray, cell: float, origin: tuple[float, float]) -> list[list[float]]:
     """Merge the true cells of ``mask[y, x]`` into horizontal runs ``[x0, y0, x1, y1]`` (m)."""
     out = []
