@@ -39,6 +39,7 @@ setup(
             'pref_learning_demo = pref_learning_ros.nodes.demo:main',
             'monitor_node = pref_learning_ros.nodes.monitor_node:main',
             'console_node = pref_learning_ros.nodes.console_node:main',
+            'nav2_handoff = pref_learning_ros.nodes.nav2_handoff:main',
         ],
     },
 )

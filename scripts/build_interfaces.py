@@ -32,6 +32,7 @@ import subprocess
 import sys
 import sysconfig
 import time
+from typing import Optional
 
 ROOT = Path(__file__).resolve().parent.parent
 SOURCE = ROOT / 'pref_learning_interfaces'
@@ -84,12 +85,28 @@ def fix_exported_includes(prefix: Path) -> int:
     return changed
 
 
-def importable(prefix: Path) -> bool:
-    """Return whether a fresh Python of the venv imports the generated service and action."""
-    code = ('from pref_learning_interfaces.srv import Answer; '
-            'from pref_learning_interfaces.action import LearnPreference; '
-            'Answer.Request(); LearnPreference.Goal()')
-    env = {k: v for k, v in os.environ.items() if k != '_ROS_WHEELS_BOOTSTRAP_COMPLETE'}
+CHECK = ('from pref_learning_interfaces.srv import Answer; '
+         'from pref_learning_interfaces.action import LearnPreference; '
+         'Answer.Request(); LearnPreference.Goal()')
+
+
+def runtime_env(install: Path, base: Optional[dict] = None) -> dict:
+    """Return an environment that finds a package installed under ``install`` (not the venv)."""
+    env = {k: v for k, v in (os.environ if base is None else base).items()
+           if k != '_ROS_WHEELS_BOOTSTRAP_COMPLETE'}
+    site = install / 'lib' / f'python{sys.version_info[0]}.{sys.version_info[1]}' / \
+        'site-packages'
+    for key, value in (('LD_LIBRARY_PATH', install / 'lib'), ('PYTHONPATH', site)):
+        env[key] = os.pathsep.join(p for p in (str(value), env.get(key)) if p)
+    return env
+
+
+def importable(prefix: Path, code: str = CHECK, install: Optional[Path] = None) -> bool:
+    """Return whether a fresh Python of the venv runs ``code`` (imports the built package)."""
+    if install is None or install == prefix:
+        env = {k: v for k, v in os.environ.items() if k != '_ROS_WHEELS_BOOTSTRAP_COMPLETE'}
+    else:
+        env = runtime_env(install)
     r = subprocess.run([str(prefix / 'bin' / 'python'), '-c', code], env=env,
                        capture_output=True, text=True, cwd='/')
     return r.returncode == 0
@@ -116,20 +133,27 @@ def _run(cmd: list[str], log, env: dict, what: str, cwd: Path) -> None:
         raise BuildError(f'{what} failed: {_first_problem(r.stdout + r.stderr)}')
 
 
-def build(prefix: Path, force: bool = False, quiet: bool = False) -> str:
-    """Build and install the package into ``prefix`` unless cached; return what was done."""
-    stamp = prefix / '.interfaces_installed'
-    want = source_hash()
+def build(prefix: Path, force: bool = False, source: Path = SOURCE,
+          install: Optional[Path] = None, check: str = CHECK) -> str:
+    """
+    Build ``source`` with venv ``prefix``'s ROS into ``install`` (default: the venv), if stale.
+
+    Return what was done; ``check`` is the Python code that must run once it is installed.
+    """
+    install = install or prefix
+    package = source.name
+    stamp = install / ('.interfaces_installed' if source == SOURCE else f'.{package}_installed')
+    want = source_hash(source)
     if not force and stamp.is_file() and stamp.read_text().strip() == want \
-            and importable(prefix):
-        return f'{PACKAGE}: up to date'
+            and importable(prefix, check, install):
+        return f'{package}: up to date'
     missing = [t for t in ('cmake',) if shutil.which(t) is None]
     if shutil.which('c++') is None and shutil.which('g++') is None:
         missing.append('a C++ compiler (g++)')
     if missing:
         raise BuildError(f'missing {" and ".join(missing)} (apt-get install cmake g++)')
     t0 = time.monotonic()
-    work = prefix / 'build' / PACKAGE
+    work = prefix / 'build' / package
     work.mkdir(parents=True, exist_ok=True)
     log_path = work / 'build.log'
     env = dict(os.environ, AMENT_PREFIX_PATH=str(prefix), CMAKE_PREFIX_PATH=str(prefix),
@@ -142,28 +166,33 @@ def build(prefix: Path, force: bool = False, quiet: bool = False) -> str:
                  'installing the build packages', ROOT)
             fix_exported_includes(prefix)
             gen = ['-G', 'Ninja'] if shutil.which('ninja') else []
-            _run(['cmake', '-S', str(SOURCE), '-B', str(work / 'cmake'), *gen,
+            _run(['cmake', '-S', str(source), '-B', str(work / 'cmake'), *gen,
                   '-DBUILD_TESTING=OFF', '-DCMAKE_BUILD_TYPE=Release',
-                  f'-DCMAKE_INSTALL_PREFIX={prefix}', f'-DPython3_EXECUTABLE={py}'],
+                  f'-DCMAKE_INSTALL_PREFIX={install}', f'-DPython3_EXECUTABLE={py}'],
                  log, env, 'cmake configure', ROOT)
             _run(['cmake', '--build', str(work / 'cmake'), '--target', 'install', '-j',
                   str(max(1, min(2, os.cpu_count() or 1)))], log, env, 'cmake build', ROOT)
         except BuildError as exc:
-            raise BuildError(f'{PACKAGE}: {exc} (log: {log_path})') from None
-    if not importable(prefix):
-        raise BuildError(f'{PACKAGE}: built, but a fresh Python cannot import it (log: '
+            raise BuildError(f'{package}: {exc} (log: {log_path})') from None
+    if not importable(prefix, check, install):
+        raise BuildError(f'{package}: built, but a fresh Python cannot import it (log: '
                          f'{log_path})')
     stamp.write_text(want + '\n')
-    return f'{PACKAGE}: built and installed into {prefix} in {time.monotonic() - t0:.0f} s'
+    return f'{package}: built and installed into {install} in {time.monotonic() - t0:.0f} s'
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--prefix', default=sys.prefix, help='the venv root (default: this one)')
     ap.add_argument('--force', action='store_true', help='rebuild even when up to date')
+    ap.add_argument('--source', default=str(SOURCE), help='the package folder to build')
+    ap.add_argument('--install', default=None, help='install prefix (default: the venv root)')
+    ap.add_argument('--check', default=CHECK, help='Python code that must run once installed')
     args = ap.parse_args(argv)
     try:
-        print(f'[run] {build(Path(args.prefix).resolve(), args.force)}', file=sys.stderr)
+        done = build(Path(args.prefix).resolve(), args.force, Path(args.source).resolve(),
+                     Path(args.install).resolve() if args.install else None, args.check)
+        print(f'[run] {done}', file=sys.stderr)
     except BuildError as exc:
         print(f'[run] {exc}', file=sys.stderr)
         return 1

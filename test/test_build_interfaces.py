@@ -65,9 +65,9 @@ def test_a_second_setup_does_not_rebuild(tmp_path, monkeypatch):
 
     monkeypatch.setattr(bi, '_run', no_command)
     (tmp_path / '.interfaces_installed').write_text(bi.source_hash() + '\n')
-    monkeypatch.setattr(bi, 'importable', lambda prefix: True)
+    monkeypatch.setattr(bi, 'importable', lambda *args: True)
     assert bi.build(tmp_path) == 'pref_learning_interfaces: up to date'
-    monkeypatch.setattr(bi, 'importable', lambda prefix: False)   # stamp but no package
+    monkeypatch.setattr(bi, 'importable', lambda *args: False)   # stamp but no package
     with pytest.raises(AssertionError, match='a cached build ran a command'):
         bi.build(tmp_path)
 

@@ -106,6 +106,7 @@ def run_session(args: argparse.Namespace, scen, pair: int, domain: int, env: dic
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+    from .demo_action import DemoGoal
     from .monitor_node import MonitorNode
 
     rclpy.init(domain_id=domain)
@@ -121,9 +122,12 @@ def run_session(args: argparse.Namespace, scen, pair: int, domain: int, env: dic
     end = time.monotonic() + args.timeout
     try:
         if wait_for_nodes(monitor, ex, nodes, end):
+            monitor.goal = DemoGoal(monitor, args.iterations)      # the LearnPreference action
+            monitor.goal.send(lambda: ex.spin_once(timeout_sec=0.05))
             nodes.start('user_proxy_node', {**common, 'mode': 'simulated', 'seed': args.seed,
                                             'run': args.run, 'answer_delay': args.think})
             ok = wait_for_session(monitor, ex, nodes, end, args.timeout)
+            monitor.goal.wait(lambda: ex.spin_once(timeout_sec=0.05))
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
         print('\n[demo] interrupted: stopping the nodes', flush=True)
@@ -156,7 +160,8 @@ def compare_with_core(args: argparse.Namespace, scen, monitor) -> bool:
     same_errors = bool(np.allclose(errs, rec['path_error'], rtol=1e-9, atol=1e-12))
     print(f'[demo] same answers as the core run_once: {"yes" if same_answers else "NO"}; '
           f'same path errors: {"yes" if same_errors else "NO"}')
-    return same_answers and same_errors
+    goal = getattr(monitor, 'goal', None)
+    return same_answers and same_errors and (goal is None or goal.report(want))
 
 
 def main(argv: Optional[list[str]] = None) -> int:
