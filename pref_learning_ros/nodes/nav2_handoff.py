@@ -5,7 +5,7 @@ Nav2 hand-off node (optional): the learned path to Nav2's own actions.
 scenario) to Nav2's controller as a ``nav2_msgs/action/FollowPath`` goal. ``mode: compare``
 asks Nav2's planner for a path between the same start and goal with ``ComputePathToPose`` and
 compares it with that path (the check that the preference mask works on the user's own planner):
-the gap, in metres, from each pose of Nav2's path to the nearest pose of ours, mean and max, and
+the gap, in metres, from each pose of Nav2's path to our path (as a polyline), mean and max, and
 whether the max is within ``tolerance``. A hand-off starts when the learner's ``query/status``
 says ``done`` (``on_done``) or on the ``~/hand_off`` service (``std_srvs/Trigger``); everything
 that happens (goal accepted or rejected, feedback, succeeded, aborted with Nav2's error code, no
@@ -35,10 +35,17 @@ NO_NAV2 = ('nav2_msgs is not installed (it comes with Nav2, not from PyPI): the 
 
 
 def path_gap(ours: np.ndarray, theirs: np.ndarray) -> tuple[float, float]:
-    """Return (mean, max) distance from each (x, y) of ``theirs`` to the nearest of ``ours``."""
+    """Return (mean, max) distance from each (x, y) of ``theirs`` to our polyline ``ours``."""
     a = np.asarray(ours, float)[:, :2]
     b = np.asarray(theirs, float)[:, :2]
-    d = np.sqrt(((b[:, None, :] - a[None, :, :]) ** 2).sum(-1)).min(axis=1)
+    if len(a) == 1:
+        d = np.sqrt(((b - a[0]) ** 2).sum(-1))
+        return float(d.mean()), float(d.max())
+    p0, seg = a[:-1], a[1:] - a[:-1]                     # segments p0 + t * seg, t in [0, 1]
+    length2 = np.maximum((seg ** 2).sum(-1), 1e-18)
+    t = np.clip(((b[:, None, :] - p0[None]) * seg[None]).sum(-1) / length2, 0.0, 1.0)
+    near = p0[None] + t[..., None] * seg[None]
+    d = np.sqrt(((b[:, None, :] - near) ** 2).sum(-1)).min(axis=1)
     return float(d.mean()), float(d.max())
 
 
@@ -86,9 +93,11 @@ class Nav2Handoff(GuardedNode):
         self.last = {'event': event, 'mode': self.mode, 'server': self.client._action_name,
                      'sent': self.sent, 'feedback': self.feedback, **fields}
         self.status_pub.publish(status_line(self.last))
-        log = self.get_logger().warning if event in ('no server', 'rejected', 'aborted',
-                                                     'refused') else self.get_logger().info
-        log(f'{event}: {fields}' if fields else event)
+        text = f'{event}: {fields}' if fields else event
+        if event in ('no server', 'rejected', 'aborted', 'refused'):
+            self.get_logger().warning(text)
+        else:
+            self.get_logger().info(text)
 
     def on_path(self, msg: PathMsg) -> None:
         self.path = msg

@@ -129,5 +129,6 @@ def test_without_nav2_msgs_the_node_says_so_in_one_line():
 
 def test_path_gap():
     ours = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
-    mean, worst = path_gap(ours, np.array([[0.0, 1.0], [2.0, 0.5]]))
-    assert (mean, worst) == (0.75, 1.0)
+    mean, worst = path_gap(ours, np.array([[0.5, 1.0], [2.0, 0.5], [3.0, 0.0]]))
+    assert (mean, worst) == (pytest.approx(2.5 / 3), 1.0)     # between poses: to the segment
+    assert path_gap(ours[:1], np.array([[3.0, 4.0]])) == (5.0, 5.0)
