@@ -21,3 +21,4 @@
     heartbeat_period: 1.0       # s between status heartbeats
     session: ''                 # journal answers under this name and resume it ('' = no journal)
     journal_folder: ''          # '' = $PREF_LEARNING_STATE or ~/.local/state/pref_learning_ros
+    planner_services: ['']      # ComputePaths services asked for Omega too ('' = none)

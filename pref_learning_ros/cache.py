@@ -272,7 +272,7 @@ def write_json(folder: FsPath, name: str, parts: Sequence[Any], value: Any) -> N
     """Store ``value`` keyed by ``parts``, atomically (a temporary file, then a rename)."""
     folder.mkdir(parents=True, exist_ok=True)
     f = json_path(folder, name, parts)
-    tmp = f.with_suffix('.tmp')
+    tmp = f.with_name(f'{f.name}.{os.getpid()}.tmp')      # two writers never share one
     tmp.write_text(json.dumps(value))
     os.replace(tmp, f)
 

@@ -2,8 +2,9 @@
 In-process ROS 2 fixtures: a Context per test, nodes destroyed before shutdown.
 
 Every test runs on a private ``ROS_DOMAIN_ID`` with localhost-only discovery, so runs on one
-machine never hear each other. rclpy is expected to be installed (CI installs it); without it
-this whole folder is skipped (``pytest.importorskip`` below) as a fallback.
+machine never hear each other, and each pytest-xdist worker on a domain of its own. rclpy is
+expected to be installed (CI installs it); without it this whole folder is skipped
+(``pytest.importorskip`` below) as a fallback.
 """
 
 from __future__ import annotations
@@ -15,8 +16,28 @@ from typing import Any, Callable
 
 import pytest
 
+
+def worker_domain(env: dict) -> int:
+    """
+    Return this test process's ``ROS_DOMAIN_ID``: one per pytest-xdist worker.
+
+    Worker ``gwK`` takes entry K of ``PREF_LEARNING_TEST_DOMAINS`` (``./run test`` sets it),
+    else ``ROS_DOMAIN_ID + K``; without xdist, ``ROS_DOMAIN_ID`` (or one from the pid).
+
+    >>> worker_domain({'ROS_DOMAIN_ID': '7', 'PYTEST_XDIST_WORKER': 'gw1'})
+    8
+    >>> worker_domain({'PREF_LEARNING_TEST_DOMAINS': '7,30', 'PYTEST_XDIST_WORKER': 'gw1'})
+    30
+    """
+    base = int(env.get('ROS_DOMAIN_ID') or 40 + os.getpid() % 20)
+    worker = env.get('PYTEST_XDIST_WORKER', 'gw0')
+    k = int(worker[2:]) if worker[2:].isdigit() else 0
+    listed = [int(d) for d in env.get('PREF_LEARNING_TEST_DOMAINS', '').split(',') if d.strip()]
+    return listed[k] if k < len(listed) else (base + k) % 102
+
+
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('ROS_DOMAIN_ID', str(40 + os.getpid() % 20))
+os.environ['ROS_DOMAIN_ID'] = str(worker_domain(os.environ))  # child processes inherit it
 DOMAIN_ID = int(os.environ['ROS_DOMAIN_ID'])
 
 if os.environ.get('CI'):

@@ -6,7 +6,7 @@ import subprocess
 import sys
 import time
 
-from conftest import DOMAIN_ID
+from conftest import DOMAIN_ID, worker_domain
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -56,3 +56,13 @@ def test_a_node_that_dies_at_once_ends_the_demo_at_once(tmp_path):
         in proc.stderr
     assert took < 25, f'the demo waited {took:.0f} s for a node that had ended'
     assert 'planner_node=' in proc.stdout                     # the others were stopped
+
+
+def test_each_xdist_worker_has_a_domain_of_its_own():
+    """``./run test`` runs two workers at once: their ROS tests must never hear each other."""
+    assert worker_domain({'ROS_DOMAIN_ID': '7'}) == 7
+    assert worker_domain({'ROS_DOMAIN_ID': '7', 'PYTEST_XDIST_WORKER': 'gw1'}) == 8
+    listed = {'PREF_LEARNING_TEST_DOMAINS': '7,30', 'ROS_DOMAIN_ID': '7'}
+    assert [worker_domain({**listed, 'PYTEST_XDIST_WORKER': f'gw{k}'}) for k in range(3)] == \
+        [7, 30, 9]
+    assert os.environ['ROS_DOMAIN_ID'] == str(DOMAIN_ID)          # what child nodes inherit

@@ -84,6 +84,8 @@ def doc_default(cell: str) -> Any:
         return cell == 'true'
     if cell == 'unset':
         return 'unset'
+    if cell.startswith('['):
+        return yaml.safe_load(cell)
     try:
         return int(cell)
     except ValueError:
@@ -131,7 +133,8 @@ def test_every_declared_parameter_is_documented_with_type_and_default(
     for name, (default, rng) in params.items():
         kind, cell, *rest = rows[name]
         if kind:
-            want = TYPES[default if isinstance(default, Parameter.Type) else type(default)]
+            want = (TYPES[type(default[0])] + '[]' if isinstance(default, list) else
+                    TYPES[default if isinstance(default, Parameter.Type) else type(default)])
             assert kind == want, f'docs/{page} {node}.{name}: type {kind}, declared {want}'
         assert same_default(default, cell), \
             f'docs/{page} {node}.{name}: default {cell!r}, declared {default!r}'
