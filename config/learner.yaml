@@ -7,7 +7,7 @@
     run: 0
     bank_size: 200              # |Omega|
     p: 0.85                     # p-model: probability that an answer is right, in (0.5, 1]
-    method: lookahead-wide      # any `pref-learning simulate --method` name; regret = the paper
+    method: lookahead           # any `pref-learning simulate --method` name; regret = the paper
     form: excess                # excess | literal (regret form)
     max_iterations: 10          # answers to collect
     stop_threshold: 0.0         # stop once the open regret falls below this; 0 = never
