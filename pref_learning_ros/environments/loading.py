@@ -29,6 +29,7 @@ from typing import Any, Callable, Mapping
 
 from pref_learning_ros.environments.base import Scenario
 from pref_learning_ros.environments.driver.scenario import driver_scenario_from_dict
+from pref_learning_ros.environments.key_trace import MALFORMED, named_failure
 from pref_learning_ros.environments.lattice.scenario import lattice_scenario_from_dict
 from pref_learning_ros.environments.map.loader import map_scenario_from_dict
 from pref_learning_ros.errors import ScenarioError
@@ -158,7 +159,12 @@ def scenario_from_dict(data: Any, source: str = '<dict>') -> Scenario:
     if loader is None:
         raise ScenarioError(f'{source}: environment {env!r} is not supported (known: '
                             f"{', '.join(sorted(LOADERS))})")
-    return loader(data, source)
+    try:
+        return loader(data, source)
+    except ScenarioError:
+        raise
+    except MALFORMED as exc:      # a value of a type the loader did not check: name its key
+        raise named_failure(loader, data, source, exc) from None
 
 
 def load_scenario(name_or_path: str | os.PathLike) -> Scenario:

@@ -15,8 +15,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .guard import (exit_code_of, EXIT_CODES, guarded, one_line, report_fault, StartupError,
-                    unknown_parameters)
+from .guard import (check_params_files, exit_code_of, EXIT_CODES, guarded, init_failure,
+                    one_line, report_fault, StartupError, unknown_parameters)
 from .transport import is_loopback_profile, loopback_transport
 from .trust import TopicTrust, trusted
 
@@ -186,7 +186,15 @@ def run_node(factory: Callable[..., Node], args: Optional[list[str]] = None,
 
     private_discovery(warn=say)
     loopback_transport(warn=say)    # a restart after a crash must be heard (transport.py)
-    rclpy.init(args=args)
+    try:
+        check_params_files(sys.argv if args is None else args)
+        rclpy.init(args=args)
+    except StartupError as exc:
+        say(f'error: {exc}')
+        sys.exit(EXIT_CODES[exc.kind])
+    except Exception as exc:  # noqa: B902 - rcl refused the command line: one line, exit 3
+        say(f'error: {init_failure(exc)}')
+        sys.exit(EXIT_CODES['parameter'])
     node = None
     code = 0
     try:

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import difflib
 import functools
+import re
 from typing import Any, Callable, Iterable, Optional
 
 from msg_adapters import HistoryError
 from pref_learning_ros.errors import ScenarioError
 from rclpy.exceptions import ParameterException
+import yaml
 
 # exit codes of a node that cannot start (0: clean stop, 1 is left to Python itself)
 EXIT_CODES = {
@@ -55,6 +57,49 @@ def exit_code_of(exc: BaseException) -> int:
     if isinstance(exc, (ParameterException, ValueError, TypeError)):
         return EXIT_CODES['parameter']
     return EXIT_CODES['startup']
+
+
+def check_params_files(argv: Iterable[str]) -> None:
+    """
+    Raise ``StartupError`` (exit 3) for a ``--params-file`` that is missing or not parameters.
+
+    rcl reports a missing or unparsable file as a traceback, and quietly takes a file that
+    is valid YAML but no parameters file (plain text, a list): neither is a start.
+    """
+    argv = list(argv)
+    for k, arg in enumerate(argv[:-1]):
+        if arg != '--params-file':
+            continue
+        path = argv[k + 1]
+        try:
+            with open(path, encoding='utf-8') as f:
+                doc = yaml.safe_load(f)
+        except OSError as exc:
+            raise StartupError(f'--params-file {path}: {exc.strerror.lower()}', 'parameter')
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            where = getattr(exc, 'problem_mark', None)
+            line = f' (line {where.line + 1})' if where is not None else ''
+            raise StartupError(f'--params-file {path} is not YAML{line}', 'parameter')
+        if doc is None:
+            continue
+        if not _node_entries(doc):
+            raise StartupError(f'--params-file {path} is not a parameters file (a mapping of '
+                               'node names, each with ros__parameters)', 'parameter')
+
+
+def _node_entries(doc: Any, depth: int = 0) -> bool:
+    """Say whether ``doc`` maps node names (in namespaces) to ``ros__parameters``."""
+    if not isinstance(doc, dict) or not doc or depth > 16:
+        return False
+    return all(isinstance(v, dict) and ('ros__parameters' in v or _node_entries(v, depth + 1))
+               for v in doc.values())
+
+
+def init_failure(exc: BaseException) -> str:
+    """Say in one line why ``rclpy.init`` refused the command line, without rcl's locations."""
+    text = re.sub(r',? at /\S+:\d+', '', ' '.join(str(exc).split()))
+    text = text.replace('failed to initialize rcl: ', '').replace("Couldn't", 'cannot')
+    return text[:300]
 
 
 def report_fault(node: Any, what: str, exc: BaseException) -> None:
