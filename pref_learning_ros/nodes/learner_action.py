@@ -26,6 +26,8 @@ from rclpy.task import Future
 from .learner_support import LETTERS
 
 CANCELED = 'canceled by the LearnPreference client'
+PAIRS = ('a robot-given start-goal pair is open (goal_pose): its answers are taken through '
+         '~/answer, ~/undo and query/answer, not followed by LearnPreference')
 TICK_S = 0.05
 
 
@@ -55,6 +57,8 @@ class LearnAction:
         if goal.max_questions > node.max_iterations:
             return (f"max_questions {goal.max_questions} is above the learner's "
                     f'max_iterations {node.max_iterations}')
+        if self._pairs():
+            return PAIRS
         if goal.use_start_goal:
             return ('start and goal in the goal are not taken yet: give them on initialpose '
                     'and goal_pose (map scenarios)')
@@ -85,10 +89,12 @@ class LearnAction:
             self._start(gh.request)
             self._goal = gh
             self.feedback()
-            while not node.session.done and not gh.is_cancel_requested and not node.failed:
+            while not node.failed and node.session is not None and not node.session.done \
+                    and not gh.is_cancel_requested and not self._pairs():
                 await self._tick()
-            if node.session is None:
-                return self._end(gh, node.failed or 'the session ended', canceled=False)
+            if node.session is None or self._pairs():
+                why = node.failed or (PAIRS if self._pairs() else 'the session ended')
+                return self._end(gh, why, canceled=False, abort=True)
             if gh.is_cancel_requested and not node.session.done:
                 self._cancel()
                 return self._end(gh, CANCELED, canceled=True)
@@ -144,11 +150,15 @@ class LearnAction:
                                          node.get_clock().now().to_msg(), node.frame_id)
         return res
 
-    def _end(self, gh: Any, reason: str, canceled: bool) -> Any:
+    def _pairs(self) -> bool:
+        nav = self.node.nav
+        return nav is not None and nav.owns_answers
+
+    def _end(self, gh: Any, reason: str, canceled: bool, abort: bool = False) -> Any:
         res = self.result(reason)
         if canceled:
             gh.canceled()
-        elif self.node.session is None:
+        elif abort or self.node.session is None:
             gh.abort()
         else:
             gh.succeed()

@@ -254,3 +254,49 @@ def test_planner_node_serves_compute_paths(graph):
     assert graph.spin_until(bad.done)
     rep = bad.result().reply
     assert rep.request_id == 't.2' and 'feature names' in rep.error and not rep.paths
+
+
+def test_topic_answers_feed_the_goal_and_services_see_them(graph):
+    from std_msgs.msg import String
+    learner, c = start(graph, iterations=3)
+    gh = c.send_goal()
+    assert gh.accepted and graph.spin_until(lambda: len(c.feedback) == 1)
+    pub = c.node.create_publisher(String, 'query/answer', 10)
+    assert graph.spin_until(lambda: pub.get_subscription_count() > 0)
+    pub.publish(String(data='1 B'))                      # the topic, through take_answer too
+    assert graph.spin_until(lambda: len(c.feedback) == 2)
+    assert (c.feedback[-1].iteration, c.feedback[-1].query_id) == (1, 2)
+    r = c.take_back(1)                                   # a service undoes a topic answer
+    assert r.accepted and r.next_query_id == 1
+    assert graph.spin_until(lambda: len(c.feedback) == 3) and c.feedback[-1].iteration == 0
+    pub.publish(String(data='1 junk'))                   # refused on the topic: no feedback
+    graph.spin_for(0.3)
+    assert len(c.feedback) == 3
+    assert learner._last.startswith("rejected answer: cannot read answer '1 junk'")
+    for qid in (1, 2, 3):
+        assert c.say(qid, 'A').accepted
+    res = c.result(gh)
+    assert res.status == GoalStatus.STATUS_SUCCEEDED and list(res.result.answers) == [
+        '1:A', '2:A', '3:A']
+
+
+def test_goal_aborts_when_the_learner_fails_or_a_robot_pair_takes_the_answers(graph):
+    from types import SimpleNamespace
+    from pref_learning_ros.nodes.learner_action import PAIRS
+    learner, c = start(graph, iterations=4)
+    gh = c.send_goal()
+    assert gh.accepted and graph.spin_until(lambda: len(c.feedback) == 1)
+    learner.nav = SimpleNamespace(owns_answers=True, contexts=None, pending=None)   # goal_pose
+    res = c.result(gh)
+    assert res.status == GoalStatus.STATUS_ABORTED and res.result.stop_reason == PAIRS
+    assert not c.send_goal().accepted and learner._last.endswith(PAIRS)
+    learner.nav = None
+    gh = c.send_goal()
+    assert gh.accepted and graph.spin_until(lambda: len(c.feedback) == 2)
+    learner._fail('the planner went away (test)')
+    res = c.result(gh)
+    assert res.status == GoalStatus.STATUS_ABORTED
+    assert res.result.stop_reason == 'the planner went away (test)' and not res.result.answers
+    assert not c.send_goal().accepted
+    assert learner._last == 'rejected LearnPreference goal: the learner failed: the planner ' \
+        'went away (test)'
