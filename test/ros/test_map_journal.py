@@ -82,7 +82,7 @@ def _pair_session(m):
     m.send('goal_pose', _pose(PoseStamped, *GOAL), 'new start-goal pair 1')
     q = m.learner.nav.contexts.current.id
     m.send('query/answer', String(data=f'{q}:B'), f'accepted {q}:B on pair 1')
-    m.send('query/answer', String(data='same'), 'accepted :=')
+    m.send('query/answer', String(data='same'), f'accepted {q + 1}:= on pair 1')
     m.send('query/answer', String(data='undo'), f'undid the answer to query {q + 1} on pair 1')
     st = status(m.probe)                      # pair commands are acknowledged like the others
     assert st['ack'] == f'{q + 1}:undo' and st['accepted'] == 4
