@@ -6,7 +6,7 @@ The console's page is served by its own server and view model (``display.console
 learner asks with that seed and run) and the open regret after each earlier answer, then opened
 in Debian's chromium with the browser test's Playwright setup (``test/ros/chromium.py``).
 
-    python scripts/console_screenshots.py [--out docs/images]
+    python scripts/console_screenshots.py [--out docs/images] [--console-only]
 """
 
 from __future__ import annotations
@@ -32,7 +32,12 @@ def chromium():
     return importlib.import_module('chromium')
 
 
-SHOTS = [('mobile-s', 0, 3), ('driver', 0, 3)]           # scenario, run, query K
+LAPTOP, PHONE = (1366, 768), (390, 844)
+# file name, scenario, run, query K, window size, the learner gone
+SHOTS = [('console-mobile-s', 'mobile-s', 0, 3, LAPTOP, False),
+         ('console-mobile-s-phone', 'mobile-s', 0, 3, PHONE, False),
+         ('console-driver', 'driver', 0, 3, LAPTOP, False),
+         ('console-learner-gone-phone', 'mobile-s', 0, 3, PHONE, True)]
 
 
 def _nonzero(names, f):
@@ -56,19 +61,26 @@ def feed(view: ConsoleView, scen, run: int, k: int, iterations: int = 10) -> Non
                      'B': _nonzero(scen.feature_names, pb.features)})
 
 
-def screenshot(name: str, run: int, k: int, out: pathlib.Path) -> pathlib.Path:
+def screenshot(file: str, name: str, run: int, k: int, size: tuple[int, int], gone: bool,
+               out: pathlib.Path) -> pathlib.Path:
+    """Serve query ``k`` of scenario ``name`` and photograph the page at ``size``."""
     scen = load_scenario(name)
     state = ConsoleState()
     view = ConsoleView(state, scen, run % len(scen.start_goal_pairs))
     feed(view, scen, run, k)
+    view.on_learner(True, '')
     server = ConsoleServer(state, lambda text: None, port=0).start()
-    path = out / f'console-{name}.png'
+    path = out / f'{file}.png'
     try:
-        with chromium().browser_context(1280, 820) as ctx:
+        with chromium().browser_context(*size) as ctx:
             page = ctx.new_page()
             page.goto(server.url)
             page.wait_for_selector(f'body[data-query="{k}"]', timeout=20000)
-            page.wait_for_timeout(800 if scen.environment == 'driver' else 100)
+            if gone:
+                view.on_learner(False, 'the learner has stopped (no sign of it for 0.6 s)')
+                page.wait_for_selector('body[data-learner="gone"]', timeout=20000)
+                page.click('#btn-A', force=True)
+            page.wait_for_timeout(800 if scen.environment == 'driver' else 200)
             page.screenshot(path=str(path))
     finally:
         server.stop()
@@ -78,14 +90,19 @@ def screenshot(name: str, run: int, k: int, out: pathlib.Path) -> pathlib.Path:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--out', default=str(ROOT / 'docs' / 'images'))
-    out = pathlib.Path(ap.parse_args().out)
+    ap.add_argument('--console-only', action='store_true',
+                    help='only the console screenshots, not the render PNGs')
+    args = ap.parse_args()
+    out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     why = chromium().missing()
     if why:
         print(f'cannot take screenshots: {why}', file=sys.stderr)
         return 1
-    for name, run, k in SHOTS:
-        print(f'wrote {screenshot(name, run, k, out)}')
+    for shot in SHOTS:
+        print(f'wrote {screenshot(*shot, out)}')
+    if args.console_only:
+        return 0
     renders = [
         ['--scenario', 'mobile-s', '--run', '0', '--query', '3',
          '--out', str(out / 'render-query-mobile-s.png')],

@@ -30,22 +30,60 @@ def _vec(**kw):
 def test_wording_names_zones_and_time():
     a = _vec(aisle_y4_a=120.0, aisle_y4_b=120.0, aisle_y0_a=30.0, time=500.0)
     b = _vec(aisle_y0_a=150.0, time=520.0)
-    text = describe(NAMES, a, b, KINDS)
-    assert text == ('A drives 120 m more through aisle_y4_a and aisle_y4_b, 120 m less '
-                    'through aisle_y0_a, takes 20 s less')
+    text = describe(NAMES, a, b, KINDS, SCEN.labels)
+    assert text == ('A drives 120 m more through each of lower cross aisle (left and middle), '
+                    '240 m more in all; 120 m less through bottom aisle (left); takes 20 s less')
     assert zones_that_differ(NAMES, a, b, KINDS) == ['aisle_y4_a', 'aisle_y4_b', 'aisle_y0_a']
     assert describe(NAMES, a, a, KINDS) == 'A and B score the same on every feature'
+    # without labels a zone's id is said in words, never as an identifier
+    assert describe(NAMES, _vec(aisle_x0_mid=90.0), _vec(), KINDS) == (
+        'A drives 90 m more through aisle x0 mid')
 
 
-def test_wording_of_unitless_features_and_limits():
+def test_wording_says_every_difference_and_per_zone_or_in_all():
+    # issue 22: "(and 1 smaller difference)" hid a 20 s time difference, and "120 m more
+    # through a, b and c" did not say whether per zone or in all
+    a = _vec(aisle_y8_a=120.0, aisle_y8_b=120.0, aisle_y8_c=120.0, aisle_x0_mid=90.0,
+             aisle_x5_low=30.0, time=900.0)
+    b = _vec(aisle_y4_a=120.0, aisle_y4_b=120.0, aisle_y4_c=120.0, aisle_x15_mid=90.0,
+             time=880.0)
+    text = describe(NAMES, a, b, KINDS, SCEN.labels)
+    assert 'smaller' not in text and text.endswith('takes 20 s more')
+    assert ('120 m more through each of upper cross aisle (left, middle and right), 360 m more '
+            'in all') in text
+    assert '90 m more through left side aisle; 90 m less through right side aisle' in text
+    assert '30 m more through left passage (low)' in text
+    many = describe(NAMES, _vec(**{n: 30.0 * (k + 1) for k, n in enumerate(NAMES)}), _vec(),
+                    KINDS, SCEN.labels)
+    assert all(label in many for label in SCEN.labels.values()) and 's more' in many
+
+
+def test_wording_of_unitless_features():
     names = ('lane', 'speed', 'collision')
     kinds = feature_kinds(names, 'driver')
     text = describe(names, [0.9, 0.2, 0.1], [0.4, 0.2, 0.6], kinds)
-    assert text == ('A keeps closer to a lane centre (lane 0.90 vs 0.40); B comes closer to '
+    assert text == ('A keeps closer to a lane centre (lane 0.90 vs 0.40). B comes closer to '
                     'the other car (collision 0.60 vs 0.10)')
-    many = describe(NAMES, _vec(**{n: 30.0 * (k + 1) for k, n in enumerate(NAMES)}),
-                    _vec(), KINDS, limit=2)
-    assert many.endswith('(and 17 smaller differences)')
+
+
+def test_zone_labels_come_from_the_scenario_and_are_checked(tmp_path):
+    from pref_learning_ros.environments import load_scenario as load
+    from pref_learning_ros.errors import ScenarioError
+    assert SCEN.labels['aisle_y12_a'] == 'top aisle (left)' and len(SCEN.labels) == 18
+    assert scene_of(SCEN)['zones'][9] == {'name': 'aisle_y12_a', 'label': 'top aisle (left)',
+                                          'rect': [30.0, 360.0, 150.0, 390.0]}
+    base = ('name: t\ngrid: {cell_size: 1.0, width: 4, height: 1}\n'
+            'start_goal_pairs: [{start: [0, 0, E], goal: [3, 0]}]\nareas:\n')
+    for areas, want in [('  - {name: z, cells: [1, 2, 0, 1], label: dock}\n', {'z': 'dock'}),
+                        ('  z: [1, 2, 0, 1]\n', {})]:
+        (tmp_path / 'ok.yaml').write_text(base + areas)
+        assert load(str(tmp_path / 'ok.yaml')).labels == want
+    for areas, why in [('  z: {cells: [1, 2, 0, 1], label: 7}\n', 'short text'),
+                       ('  z: {cells: [1, 2, 0, 1], colour: red}\n', 'unknown keys'),
+                       ('  z: {label: dock}\n', "missing key 'cells'")]:
+        (tmp_path / 'bad.yaml').write_text(base + areas)
+        with pytest.raises(ScenarioError, match=why):
+            load(str(tmp_path / 'bad.yaml'))
 
 
 @pytest.mark.parametrize('a, b, why', [([1.0], [1.0, 2.0], 'expected'),
@@ -154,7 +192,54 @@ def test_server_serves_the_page_and_takes_a_checked_answer(server):
     assert _request(srv, 'GET', '/console.js')[0] == 200
     assert json.loads(_request(srv, 'GET', '/state')[1])['query']['id'] == 2
     status, body = _request(srv, 'POST', '/answer', {'query_id': 2, 'answer': 'B'}, Origin=own)
-    assert (status, json.loads(body), sent) == (200, {'sent': '2 B'}, ['2 B'])
+    assert (status, json.loads(body), sent) == (200, {'sent': '2 B', 'taken': "sent '2 B'"},
+                                                ['2 B'])
+
+
+def test_an_answer_the_learner_cannot_take_is_refused_with_its_reason():
+    # issue 22: after a kill, a click on A showed no message and the answer was gone
+    from pref_learning_ros.display.answer_ack import check_learner
+    st = ConsoleState()
+    st.update(query={'id': 2, 'equal_answers': False}, undo_id=1,
+              learner={'alive': False, 'reason': 'the learner has stopped'})
+    sent = []
+
+    def submit(text):                       # as the console node's: check, publish, wait
+        check_learner(st, grace=0.2)
+        sent.append(text)
+        raise AnswerRefused('the learner has not acknowledged it', 504)
+
+    srv = ConsoleServer(st, submit, '127.0.0.1', 0).start()
+    own = f'http://127.0.0.1:{srv.port}'
+    try:
+        status, body = _request(srv, 'POST', '/answer', {'query_id': 2, 'answer': 'A'},
+                                Origin=own)
+        assert status == 503 and 'has stopped' in json.loads(body)['error'] and sent == []
+        threading.Timer(0.05, lambda: st.update(learner={'alive': True})).start()
+        status, body = _request(srv, 'POST', '/answer', {'query_id': 2, 'answer': 'A'},
+                                Origin=own)                   # a lapse shorter than grace
+        assert (status, json.loads(body)['error']) == (504, 'the learner has not acknowledged '
+                                                            'it')
+        assert sent == ['2 A']
+    finally:
+        srv.stop()
+
+
+def test_a_wrong_token_gets_a_page_for_a_person_not_json():
+    st = ConsoleState()
+    srv = ConsoleServer(st, print, '127.0.0.1', 0, token='s3cret').start()
+    try:
+        conn = http.client.HTTPConnection('127.0.0.1', srv.port, timeout=5)
+        conn.request('GET', '/?token=wrong')
+        r = conn.getresponse()
+        page = r.read().decode()
+        assert r.status == 403 and r.getheader('Content-Type').startswith('text/html')
+        assert 'needs its full link' in page and '?token=' in page and '{' not in page
+        conn.close()
+        assert json.loads(_request(srv, 'GET', '/state?token=wrong')[1]) == {
+            'error': 'missing or wrong token'}
+    finally:
+        srv.stop()
 
 
 def test_server_refuses_other_origins_hosts_and_stale_answers(server):
@@ -264,3 +349,45 @@ def test_driver_strip_places_cars_between_the_lanes():
     assert rows[1].endswith('A +1.00  B +2.00  o +3.00')
     with pytest.raises(ValueError, match='at least one'):
         driver_strip({})
+
+
+def test_answer_outcome_from_the_learner_status():
+    from pref_learning_ros.display import answer_ack as ack
+    before = {'instance': 'i1', 'accepted': 3, 'rejected': 1, 'ack': '3:A'}
+    s = ack.sent('4 same', before)
+    assert s.ack == '4:=' and ack.outcome(s, {'status': before, 'learner': {'alive': True}}) \
+        is None
+    taken = {**before, 'accepted': 4, 'ack': '4:='}
+    assert ack.outcome(s, {'status': taken})[0] == ack.TAKEN
+    refused = {**before, 'rejected': 2, 'last': "rejected answer '4 same': no equal answers"}
+    assert ack.outcome(s, {'status': refused}) == (
+        ack.REFUSED, "the learner refused it: rejected answer '4 same': no equal answers")
+    other = {**before, 'rejected': 2, 'last': "rejected answer '9 A': stale"}
+    assert ack.outcome(s, {'status': other}) is None          # someone else's refusal
+    assert ack.outcome(s, {'status': before, 'learner': {'alive': False, 'reason': 'gone'}}
+                       )[0] == ack.GONE
+    assert ack.outcome(s, {'status': {**before, 'instance': 'i2'}})[0] == ack.GONE
+    st = ConsoleState()
+    st.update(status=before, learner={'alive': True})
+    threading.Timer(0.1, lambda: st.update(status=taken)).start()
+    assert ack.wait_outcome(st, s, timeout=5)[0] == ack.TAKEN
+    kind, message = ack.wait_outcome(st, ack.sent('5 B', taken), timeout=0.2)
+    assert kind == ack.UNANSWERED and 'not acknowledged' in message
+
+
+def test_presence_says_gone_when_liveliness_lapses_or_heartbeats_stop():
+    from pref_learning_ros.nodes.liveness import Presence
+    p = Presence(stale_s=5.0)
+    assert p.alive(0.0) is None
+    p.liveliness(1)
+    p.status(0.0)
+    assert p.alive(1.0) is True
+    p.liveliness(0)                                           # killed: the lease lapsed
+    assert p.alive(1.1) is False and 'has stopped' in p.reason
+    p.liveliness(1)                                           # restarted
+    p.status(2.0)
+    assert p.alive(2.0) is True and p.reason == ''
+    assert p.alive(7.5) is False and 'not reported for 6 s' in p.reason   # stuck
+    q = Presence(stale_s=5.0)                                 # a learner without a lease
+    q.status(0.0)
+    assert q.alive(4.0) is True and q.alive(5.5) is False

@@ -20,25 +20,25 @@ grid:
     - [1, 5, 9, 12]
     - [6, 10, 9, 12]
     - [11, 15, 9, 12]
-areas:                     # name: [x0, x1, y0, y1] in cells, half-open, non-overlapping
-  aisle_y0_a: [1, 5, 0, 1]
-  aisle_y0_b: [6, 10, 0, 1]
-  aisle_y0_c: [11, 15, 0, 1]
-  aisle_y4_a: [1, 5, 4, 5]
-  aisle_y4_b: [6, 10, 4, 5]
-  aisle_y4_c: [11, 15, 4, 5]
-  aisle_y8_a: [1, 5, 8, 9]
-  aisle_y8_b: [6, 10, 8, 9]
-  aisle_y8_c: [11, 15, 8, 9]
-  aisle_y12_a: [1, 5, 12, 13]
-  aisle_y12_b: [6, 10, 12, 13]
-  aisle_y12_c: [11, 15, 12, 13]
-  aisle_x0_mid: [0, 1, 5, 8]
-  aisle_x5_low: [5, 6, 1, 4]
-  aisle_x5_mid: [5, 6, 5, 8]
-  aisle_x10_mid: [10, 11, 5, 8]
-  aisle_x10_high: [10, 11, 9, 12]
-  aisle_x15_mid: [15, 16, 5, 8]
+areas:                     # name: {cells: [x0, x1, y0, y1] (half-open, non-overlapping), label}
+  aisle_y0_a: {cells: [1, 5, 0, 1], label: bottom aisle (left)}
+  aisle_y0_b: {cells: [6, 10, 0, 1], label: bottom aisle (middle)}
+  aisle_y0_c: {cells: [11, 15, 0, 1], label: bottom aisle (right)}
+  aisle_y4_a: {cells: [1, 5, 4, 5], label: lower cross aisle (left)}
+  aisle_y4_b: {cells: [6, 10, 4, 5], label: lower cross aisle (middle)}
+  aisle_y4_c: {cells: [11, 15, 4, 5], label: lower cross aisle (right)}
+  aisle_y8_a: {cells: [1, 5, 8, 9], label: upper cross aisle (left)}
+  aisle_y8_b: {cells: [6, 10, 8, 9], label: upper cross aisle (middle)}
+  aisle_y8_c: {cells: [11, 15, 8, 9], label: upper cross aisle (right)}
+  aisle_y12_a: {cells: [1, 5, 12, 13], label: top aisle (left)}
+  aisle_y12_b: {cells: [6, 10, 12, 13], label: top aisle (middle)}
+  aisle_y12_c: {cells: [11, 15, 12, 13], label: top aisle (right)}
+  aisle_x0_mid: {cells: [0, 1, 5, 8], label: left side aisle}
+  aisle_x5_low: {cells: [5, 6, 1, 4], label: left passage (low)}
+  aisle_x5_mid: {cells: [5, 6, 5, 8], label: left passage (middle)}
+  aisle_x10_mid: {cells: [10, 11, 5, 8], label: right passage (middle)}
+  aisle_x10_high: {cells: [10, 11, 9, 12], label: right passage (high)}
+  aisle_x15_mid: {cells: [15, 16, 5, 8], label: right side aisle}
 lattice:
   headings: 4
   speed: 1.0               # m/s on forward moves

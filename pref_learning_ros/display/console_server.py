@@ -35,12 +35,17 @@ WORDS = {'a': 'A', 'b': 'B', 'same': 'same', 'undo': 'undo'}
 MAX_BODY = 1024
 MAX_CONNECTIONS = 256          # served at once (the SSE streams among them)
 READ_TIMEOUT = 10.0            # seconds a socket read or write may wait
+BAD_TOKEN = 'missing or wrong token'
 CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
        "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'none'")
 
 
 class AnswerRefused(ValueError):
-    """An answer the console will not send: wrong query, unknown word, or nothing open."""
+    """An answer the console will not send (or the learner did not take), with its status."""
+
+    def __init__(self, reason: str, status: int = 409) -> None:
+        super().__init__(reason)
+        self.status = status
 
 
 class ConsoleState:
@@ -117,7 +122,7 @@ def check_answer(doc: dict[str, Any], query_id: Any, word: Any) -> str:
 class ConsoleServer:
     """``ThreadingHTTPServer`` in a daemon thread serving the page, ``/state``, ``/events``."""
 
-    def __init__(self, state: ConsoleState, submit: Callable[[str], None],
+    def __init__(self, state: ConsoleState, submit: Callable[[str], Optional[str]],
                  host: str = '127.0.0.1', port: int = 8080, token: str = '',
                  keepalive: float = 10.0, read_timeout: float = READ_TIMEOUT,
                  max_connections: int = MAX_CONNECTIONS) -> None:
@@ -239,7 +244,7 @@ class ConsoleHandler(BaseHTTPRequestHandler):
             given = self.headers.get('X-Console-Token') or parse_qs(
                 urlsplit(self.path).query).get('token', [''])[0]
             if not hmac.compare_digest(given.encode(), c.token.encode()):
-                return 403, 'missing or wrong token'
+                return 403, BAD_TOKEN
         return None
 
     def _send(self, status: int, body: bytes, ctype: str) -> None:
@@ -259,6 +264,9 @@ class ConsoleHandler(BaseHTTPRequestHandler):
 
     def _refuse(self, status: int, reason: str) -> None:
         self.console.refused += 1
+        if reason == BAD_TOKEN and urlsplit(self.path).path in ('/', '/index.html'):
+            return self._send(status, (WEB_DIR / 'token.html').read_bytes(),
+                              'text/html; charset=utf-8')
         self._json(status, {'error': reason})
 
     # -- methods ------------------------------------------------------------------------------
@@ -311,10 +319,12 @@ class ConsoleHandler(BaseHTTPRequestHandler):
                 raise AnswerRefused('an answer is a JSON object')
             text = check_answer(self.console.state.snapshot()[1], body.get('query_id'),
                                 body.get('answer'))
-        except (AnswerRefused, ValueError) as exc:
+            taken = self.console.submit(text)
+        except AnswerRefused as exc:
+            return self._refuse(exc.status, str(exc))
+        except ValueError as exc:
             return self._refuse(409, str(exc))
-        self.console.submit(text)
-        return self._json(200, {'sent': text})
+        return self._json(200, {'sent': text, 'taken': taken or f'sent {text!r}'})
 
     def _events(self) -> None:
         self.send_response(200)

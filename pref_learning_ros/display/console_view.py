@@ -27,13 +27,16 @@ class ConsoleView:
         self.state = state
         self.names = scenario.feature_names
         self.kinds = feature_kinds(self.names, scenario.environment)
+        self.labels = dict(scenario.labels)
+        self._equal = False                      # the learner's status says it takes 'same'
         self.scene = scene_of(scenario, pair)
         self._summary: Optional[dict[str, Any]] = None
         self._paths: dict[str, tuple[np.ndarray, Optional[np.ndarray], float]] = {}
         self._regret: dict[int, float] = {}
         self._plan: Optional[dict[str, Any]] = None
         state.update(scene=self.scene, colours=COLOURS, query=None, done=None, status={},
-                     regret=[], undo_id=None, learned=None)
+                     regret=[], undo_id=None, learned=None,
+                     learner={'alive': None, 'reason': 'no learner heard yet'})
 
     def vector(self, features: Mapping[str, Any]) -> np.ndarray:
         """Return a summary's ``{name: value}`` (non-zero entries only) as a full vector."""
@@ -63,9 +66,18 @@ class ConsoleView:
         self._paths[which] = (np.asarray(poses, float), times, float(stamp))
         self._assemble()
 
+    def on_learner(self, alive: Optional[bool], reason: str) -> None:
+        """Take the liveliness verdict: ``False`` shows the learner gone and stops answers."""
+        self.state.update(learner={'alive': alive, 'reason': reason})
+
     def on_status(self, doc: Mapping[str, Any]) -> None:
         """Take the learner's status: the open regret per answer, or a restart (building)."""
         state, it = doc.get('state'), int(doc.get('iteration', 0) or 0)
+        if 'equal_answers' in doc and bool(doc['equal_answers']) != self._equal:
+            self._equal = bool(doc['equal_answers'])
+            query = self.state.snapshot()[1].get('query')
+            if query:
+                self.state.update(query={**query, 'equal_answers': self._equal})
         if state == 'building':                          # a (re)started learner
             self._regret, self._summary, self._paths, self._plan = {}, None, {}, None
             self.state.update(status=dict(doc), regret=[], query=None, done=None,
@@ -115,8 +127,8 @@ class ConsoleView:
             'max_iterations': int(doc.get('max_iterations', 0)),
             'stamp': float(doc.get('stamp', stamps[0])),
             'A': path_json(*self._paths['A'][:2]), 'B': path_json(*self._paths['B'][:2]),
-            'wording': describe(self.names, fa, fb, self.kinds),
+            'wording': describe(self.names, fa, fb, self.kinds, self.labels),
             'zones': zones_that_differ(self.names, fa, fb, self.kinds),
-            'equal_answers': bool(doc.get('equal_answers', False)),
+            'equal_answers': bool(doc.get('equal_answers', self._equal)),
         }
         self.state.update(query=query, done=None, undo_id=it if it > 0 else None)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
+from pref_learning_ros.display.wording import label_of
 from pref_learning_ros.environments.base import Scenario
 
 # Path A, path B, the learned path, the other car: one palette for page, PNG and legend.
@@ -63,8 +64,9 @@ def lattice_scene(scenario: Any, pair: int = 0) -> Scene:
     """Return the scene of a grid scenario: racks, zones, start and goal of one pair."""
     lat = scenario.lattice
     c, (ox, oy) = lat.cell_size, lat.origin
-    zones = [{'name': a.name, 'rect': [ox + a.x0 * c, oy + a.y0 * c, ox + a.x1 * c,
-                                       oy + a.y1 * c]} for a in lat.areas]
+    zones = [{'name': a.name, 'label': label_of(a.name, scenario.labels),
+              'rect': [ox + a.x0 * c, oy + a.y0 * c, ox + a.x1 * c, oy + a.y1 * c]}
+             for a in lat.areas]
     sg = scenario.start_goal_pairs[pair]
     sx, sy, sh = sg.start
     gx, gy = sg.goal

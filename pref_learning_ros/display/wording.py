@@ -2,9 +2,10 @@
 The differences between two paths in plain words, shared by the terminal and the browser.
 
 ROS-free and pure: feature vectors and names in, short English out, e.g. ``A drives 120 m more
-through aisle_y4_a, takes 20 s less``. A feature's *kind* says how to word it: ``metres`` (a
-distance driven inside a named zone), ``seconds`` (the time of the path) or ``score`` (a
-unitless feature, worded with its phrase from ``PHRASES``).
+through top aisle (left); takes 20 s less``, zones named by their scenario labels. A feature's
+*kind* says how to word it: ``metres`` (a distance driven inside a named zone), ``seconds``
+(the time of the path) or ``score`` (a unitless feature, worded with its phrase from
+``PHRASES``). Every difference is said: none is left out as "smaller".
 """
 
 from __future__ import annotations
@@ -109,7 +110,13 @@ def _amount(value: float, unit: str) -> str:
     return f'{text} {unit}'
 
 
-def phrase(d: Difference) -> tuple[str, str]:
+def label_of(name: str, labels: Optional[Mapping[str, str]] = None) -> str:
+    """Return a zone's display name: its scenario ``label``, else its id in plain words."""
+    given = (labels or {}).get(name)
+    return str(given) if given else name.replace('_', ' ')
+
+
+def phrase(d: Difference, labels: Optional[Mapping[str, str]] = None) -> tuple[str, str]:
     """
     Word one difference: ``(subject, text)``, the subject being ``A`` or ``B``.
 
@@ -118,7 +125,8 @@ def phrase(d: Difference) -> tuple[str, str]:
     """
     more = d.delta > 0
     if d.kind == 'metres':
-        return 'A', f"drives {_amount(d.delta, 'm')} {'more' if more else 'less'} through {d.name}"
+        return 'A', (f"drives {_amount(d.delta, 'm')} {'more' if more else 'less'} through "
+                     f'{label_of(d.name, labels)}')
     if d.kind == 'seconds':
         return 'A', f"takes {_amount(d.delta, 's')} {'more' if more else 'less'}"
     subject, hi, lo = ('A', d.a, d.b) if more else ('B', d.b, d.a)
@@ -130,51 +138,77 @@ def _join(names: Sequence[str]) -> str:
     return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
 
 
-def _items(diffs: Sequence[Difference]) -> list[tuple[str, str]]:
-    """Phrase each difference; zones with the same change share one phrase."""
+def _join_labels(labels: Sequence[str]) -> str:
+    """Join display names, sharing a common base: ``top aisle (left and middle)``."""
+    parts = [(t[:t.index(' (')], t[t.index(' (') + 2:-1]) if t.endswith(')') and ' (' in t
+             else (t, '') for t in labels]
+    out: list[str] = []
+    k = 0
+    while k < len(parts):
+        base, part = parts[k]
+        same = [p for b, p in parts[k:] if b == base and p]
+        run = 0
+        while k + run < len(parts) and parts[k + run][0] == base and parts[k + run][1]:
+            run += 1
+        if run > 1:
+            out.append(f'{base} ({_join(same[:run])})')
+            k += run
+        else:
+            out.append(labels[k])
+            k += 1
+    return _join(out)
+
+
+def _items(diffs: Sequence[Difference],
+           labels: Optional[Mapping[str, str]]) -> list[tuple[str, str]]:
+    """
+    Phrase each difference; zones with the same change share one phrase.
+
+    A shared phrase says the change per zone and in all (``40 m more through each of X and
+    Y, 80 m more in all``), so it never reads as one total spread over several zones.
+    """
     zones: dict[float, list[str]] = {}
     for d in diffs:
         if d.kind == 'metres':
-            zones.setdefault(round(d.delta, 1), []).append(d.name)
+            zones.setdefault(round(d.delta, 1), []).append(label_of(d.name, labels))
     items, said, verb = [], set(), 'drives '
     for d in diffs:
         if d.kind != 'metres':
-            items.append(phrase(d))
+            items.append(phrase(d, labels))
             continue
         key = round(d.delta, 1)
         if key in said:
             continue
         said.add(key)
         more = 'more' if key > 0 else 'less'
-        items.append(('A', f"{verb}{_amount(key, 'm')} {more} through {_join(zones[key])}"))
+        where = zones[key]
+        text = f"{verb}{_amount(key, 'm')} {more} through {_join(where)}"
+        if len(where) > 1:
+            text = (f"{verb}{_amount(key, 'm')} {more} through each of {_join_labels(where)}, "
+                    f"{_amount(key * len(where), 'm')} {more} in all")
+        items.append(('A', text))
         verb = ''
     return items
 
 
 def describe(names: Sequence[str], features_a: Sequence[float], features_b: Sequence[float],
-             kinds: Mapping[str, str], limit: Optional[int] = 4) -> str:
+             kinds: Mapping[str, str], labels: Optional[Mapping[str, str]] = None) -> str:
     """
-    Return one sentence on how the paths differ, e.g. ``A drives 120 m more ..., takes 20 s less``.
+    Return how the paths differ, every one said: ``A drives 120 m more ...; takes 20 s less``.
 
-    At most ``limit`` phrases are given (the largest differences); the rest are counted.
-    Consecutive phrases about the same path share its letter.
+    Zones are named by their display names (``labels``, from the scenario's ``label:``).
+    Consecutive phrases about the same path share its letter; nothing is left out.
     """
     diffs = differences(names, features_a, features_b, kinds)
     if not diffs:
         return 'A and B score the same on every feature'
-    items = _items(diffs)
-    shown = items if limit is None else items[:limit]
     groups: list[tuple[str, list[str]]] = []
-    for subject, text in shown:
+    for subject, text in _items(diffs, labels):
         if groups and groups[-1][0] == subject:
             groups[-1][1].append(text)
         else:
             groups.append((subject, [text]))
-    sentence = '; '.join(f"{subject} {', '.join(texts)}" for subject, texts in groups)
-    hidden = len(items) - len(shown)
-    if hidden > 0:
-        sentence += f' (and {hidden} smaller difference{"s" if hidden > 1 else ""})'
-    return sentence
+    return '. '.join(f"{subject} {'; '.join(texts)}" for subject, texts in groups)
 
 
 def zones_that_differ(names: Sequence[str], features_a: Sequence[float],

@@ -17,13 +17,15 @@ defaults here, so callers never probe with ``hasattr``:
 - ``pair_pool``: the candidate pairs of the sample-based methods (default: all bank pairs);
 - ``prepare``: build caches once before many runs (default: nothing to build);
 - ``build_caches``: the ``bank build`` subcommand's work (default: nothing to build);
-- ``describe``: what ``pref-learning check`` prints (default: one line of sizes).
+- ``describe``: what ``pref-learning check`` prints (default: one line of sizes);
+- ``labels``: the display names of zones for a person (default: none; lattice ``label:``).
 """
 
 from __future__ import annotations
 
 import abc
-from typing import Any, Optional, Protocol, Sequence
+from types import MappingProxyType
+from typing import Any, Mapping, Optional, Protocol, Sequence
 
 import numpy as np
 from pref_learning_ros.core.bank import Bank
@@ -62,6 +64,7 @@ class Scenario(abc.ABC):
     source: str
     description: str
     start_goal_pairs: Sequence[Any]
+    labels: Mapping[str, str] = MappingProxyType({})   # zone name -> display name (``label:``)
 
     @property
     @abc.abstractmethod

@@ -5,8 +5,11 @@ Serves one page (``display/web``) on ``http://localhost:<port>/`` and keeps it u
 the learner's latched topics (``query/summary``, ``query/path_a``, ``query/path_b``,
 ``query/status``), the planner's ``plan`` (the learned path) and map. The page's answers come
 back checked (``display.console_server.check_answer``) and go out id-qualified on
-``query/answer`` (``<id> A``, ``<id> B``, ``<id> same``, ``<id> undo``). Beyond localhost the
-``host`` needs ``allow_remote: true`` and a token in the URL (``token``, or a random one).
+``query/answer`` (``<id> A``, ``<id> B``, ``<id> same``, ``<id> undo``); each request returns
+once the learner's status acknowledges or refuses it. The page shows within a second when the
+learner is gone (``nodes/liveness.py``) and answers are refused until it is back. Beyond
+localhost the ``host`` needs ``allow_remote: true`` and a token in the URL (``token``, or a
+random one).
 """
 
 from __future__ import annotations
@@ -16,13 +19,17 @@ from typing import Any, Callable, Optional
 
 from msg_adapters import msg_to_grid, msg_to_poses, parse_status, parse_summary, stamp_to_sec
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
-from pref_learning_ros.display.console_server import ConsoleServer, ConsoleState, LOCAL_HOSTS
+from pref_learning_ros.display.answer_ack import (check_learner, GONE, REFUSED, sent, TAKEN,
+                                                  wait_outcome)
+from pref_learning_ros.display.console_server import (AnswerRefused, ConsoleServer,
+                                                      ConsoleState, LOCAL_HOSTS)
 from pref_learning_ros.display.console_view import ConsoleView
 from pref_learning_ros.environments import load_scenario
 from std_msgs.msg import Float64MultiArray, String
 
 from .common import describe, GuardedNode, LATCHED, run_node, VOLATILE
 from .guard import one_line
+from .liveness import LearnerWatch
 
 
 class ConsoleNode(GuardedNode):
@@ -61,7 +68,8 @@ class ConsoleNode(GuardedNode):
         self.rejected = 0
         self.answer_pub = self.create_publisher(String, 'query/answer', VOLATILE)
         self._listen(String, 'query/summary', lambda m: self.view.on_summary(parse_summary(m)))
-        self._listen(String, 'query/status', lambda m: self.view.on_status(parse_status(m)))
+        self._listen(String, 'query/status', self._on_status)
+        self.watch = LearnerWatch(self, self.view.on_learner)
         for which in ('A', 'B'):
             self._listen(PathMsg, f'query/path_{which.lower()}',
                          lambda m, w=which: self.view.on_path(
@@ -87,10 +95,26 @@ class ConsoleNode(GuardedNode):
         cells, info = msg_to_grid(msg)
         self.view.on_grid(cells, info.resolution, (info.origin_x, info.origin_y))
 
-    def _submit(self, text: str) -> None:
-        """Publish a checked answer (called from the HTTP server's thread)."""
+    def _on_status(self, msg: String) -> None:
+        self.view.on_status(parse_status(msg))
+        self.watch.heard()
+
+    def _submit(self, text: str) -> str:
+        """
+        Publish a checked answer and wait for the learner to take it (HTTP server's thread).
+
+        Returns what the learner said; raises ``AnswerRefused`` when it refused the answer
+        (409), went away before taking it (503) or did not acknowledge it in time (504).
+        """
+        check_learner(self.state)                # the learner gone: 503, nothing sent
+        pending = sent(text, self.state.snapshot()[1].get('status') or {})
         self.sent.append(text)
         self.answer_pub.publish(String(data=text))
+        kind, message = wait_outcome(self.state, pending)
+        if kind != TAKEN:
+            self.get_logger().warning(f'answer {text!r}: {message}')
+            raise AnswerRefused(message, {REFUSED: 409, GONE: 503}.get(kind, 504))
+        return message
 
     def destroy_node(self) -> None:
         self.server.stop()

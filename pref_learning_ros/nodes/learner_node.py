@@ -40,6 +40,7 @@ from .learner_journal import must_resume, open_journal, resume
 from .learner_params import ANSWERS, declare_learner_parameters, REPLIES
 from .learner_services import add_interfaces
 from .learner_support import replay_history, RequestPlan, status_doc, waiting_reason
+from .liveness import STATUS_QOS
 from .nav_outputs import NavOutputs
 
 
@@ -94,7 +95,7 @@ class LearnerNode(AnswerTaking, GuardedNode):
         self.path_b_pub = self.create_publisher(PathMsg, 'query/path_b', LATCHED)
         self.features_pub = self.create_publisher(Float64MultiArray, 'query/features', LATCHED)
         self.summary_pub = self.create_publisher(String, 'query/summary', LATCHED)
-        self.status_pub = self.create_publisher(String, 'query/status', LATCHED)
+        self.status_pub = self.create_publisher(String, 'query/status', STATUS_QOS)
         self.weights_pub = self.create_publisher(Float64MultiArray, 'weights', LATCHED)
         self.reply_sub = self.create_subscription(Float64MultiArray, 'planner/reply',
                                                   self.on_reply, REPLIES)

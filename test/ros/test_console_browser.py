@@ -159,7 +159,10 @@ def test_console_session_in_chromium(nodes):
         page.click('#btn-A')                                      # A, then the next query
         _wait_query(page, 2)
         assert page.inner_text('#progress') == f'question 2 of {ITERATIONS}'
-        page.click('#btn-undo')                                   # and back to query 1
+        page.keyboard.press('Backspace')                          # never an undo
+        page.click('#btn-undo')                                   # undo asks first,
+        assert page.is_visible('#undo-confirm') and learner.session.iteration == 1
+        page.click('#btn-undo-yes')                               # and back to query 1
         _wait_query(page, 1)
         assert _paths(page) == drawn and learner.session.iteration == 0
 
@@ -272,7 +275,7 @@ def test_a_page_with_the_token_works_and_one_without_is_refused():
         with browser_context() as ctx:
             page = ctx.new_page()
             page.goto(server.url.replace('t0ken', 'wrong'))
-            assert 'wrong token' in page.inner_text('body')
+            assert 'needs its full link' in page.inner_text('body')   # a page, not JSON
             page.goto(server.url)
             _wait_query(page, 1)
             assert page.inner_text('#wording') == 'A takes 20 s less'

@@ -328,7 +328,7 @@ def test_operator_mode_shows_both_paths_and_takes_keyboard_answers(graph):
     typed.flush()
     assert graph.spin_until(lambda: learner.session.iteration == 1
                             and probe.got['query/answer'])
-    assert [m.data for m in probe.got['query/answer']] == ['1:B']
+    assert [m.data for m in probe.got['query/answer']] == ['1 B']
     assert "cannot read answer 'nonsense" in screen.getvalue()
     assert 'no open query 2' in screen.getvalue()
     assert graph.spin_until(lambda: '=== query 2 ===' in screen.getvalue())

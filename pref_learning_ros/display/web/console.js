@@ -5,11 +5,16 @@
 const SVG = 'http://www.w3.org/2000/svg';
 const TOKEN = new URLSearchParams(location.search).get('token') || '';
 const STRIP = 6;                       // positions marked along a timed path
+const LABEL_PX = 13;                   // zone names on the map, in screen pixels
+const MIN_LABEL_PX = 10.5;             // ... shrunk to fit their zone, never below this
 const metrics = { latencies: [], drawn: [], sent: [] };
 window.consoleMetrics = metrics;
 let doc = {};
 let drawnKey = null;
 let busy = false;
+let pxUnit = 1;                         // one screen pixel in map units (set per drawing)
+let refusedWhileGone = false;
+let undoFor = null;                     // the undo the confirmation asks about
 
 function el(name, attrs, parent) {
   const e = document.createElementNS(SVG, name);
@@ -19,6 +24,13 @@ function el(name, attrs, parent) {
 }
 
 function colour(key) { return (doc.colours || {})[key] || '#000'; }
+
+function pxToUnits(svg, vw, vh, px) {
+  // the map scales its view box to fit (meet): one screen pixel is this many map units
+  const r = svg.getBoundingClientRect();
+  const scale = Math.min(r.width / vw, r.height / vh) || 1;
+  return px / scale;
+}
 
 function boundsOf(scene, tracks) {
   let b = scene && scene.bounds ? scene.bounds.slice() : null;
@@ -55,7 +67,7 @@ function drawStatic(svg, scene, zones, unit) {
     el('rect', { x: x0, y: -y1, width: x1 - x0, height: y1 - y0, class: hot ? 'zone hot' : 'zone',
       fill: hot ? '#ffe066' : 'none', 'fill-opacity': 0.8, stroke: hot ? '#e67700' : '#dee2e6',
       'stroke-width': unit * (hot ? 0.5 : 0.2), 'data-zone': z.name }, svg);
-    if (hot) label(svg, (x0 + x1) / 2, (y0 + y1) / 2, z.name, unit * 3.2, 'zone-name');
+
   }
   const lanes = scene.lanes || [];
   if (lanes.length) {
@@ -71,17 +83,45 @@ function drawStatic(svg, scene, zones, unit) {
   }
 }
 
+function drawZoneNames(svg, scene, zones, textSize) {
+  // on top of the paths, with a white halo: readable wherever a path crosses
+  for (const z of scene.zones || []) {
+    if (!zones.includes(z.name)) continue;
+    const [x0, y0, x1, y1] = z.rect;
+    const name = z.label || z.name;
+    const cut = name.endsWith(')') ? name.indexOf(' (') : -1;
+    const lines = cut > 0 ? [name.slice(0, cut), name.slice(cut + 1)] : [name];
+    const t = label(svg, (x0 + x1) / 2, (y0 + y1) / 2, '', textSize, 'zone-name');
+    t.dataset.zone = z.name;
+    lines.forEach((line, k) => {
+      const span = el('tspan', { x: (x0 + x1) / 2, dy: k ? '1.05em' : `${-0.52 * (lines.length - 1)}em` }, t);
+      span.textContent = line;
+    });
+    // shrink a name wider than its zone, down to MIN_LABEL_PX on screen
+    const room = (x1 - x0) * 1.1;
+    const width = t.getBBox().width;
+    if (width > room) {
+      const size = Math.max(textSize * MIN_LABEL_PX / LABEL_PX, textSize * room / width);
+      t.setAttribute('font-size', size);
+    }
+    const box = t.getBBox();                          // keep it inside the drawing
+    const [vx, , vw] = svg.getAttribute('viewBox').split(' ').map(Number);
+    const shift = Math.max(0, vx - box.x) - Math.max(0, box.x + box.width - (vx + vw));
+    if (shift) for (const span of t.children) span.setAttribute('x', (x0 + x1) / 2 + shift);
+  }
+}
+
 function drawMarkers(svg, scene, unit) {
   if (scene.start) {
     const [x, y] = scene.start;
     el('rect', { x: x - 2 * unit, y: -y - 2 * unit, width: 4 * unit, height: 4 * unit,
       fill: 'black', class: 'start' }, svg);
-    label(svg, x, y - 5 * unit, 'start', unit * 3.5);
+    label(svg, x, y - 5 * unit, 'start', Math.max(unit * 3.5, 12 * pxUnit));
   }
   if (scene.goal) {
     const [x, y] = scene.goal;
     el('circle', { cx: x, cy: -y, r: 2.6 * unit, fill: 'black', class: 'goal' }, svg);
-    label(svg, x, y + 5 * unit, 'goal', unit * 3.5);
+    label(svg, x, y + 5 * unit, 'goal', Math.max(unit * 3.5, 12 * pxUnit));
   }
 }
 
@@ -99,7 +139,7 @@ function drawStrip(svg, tracks, times, unit) {
   const first = Object.values(tracks)[0];
   for (const k of idx) {
     if (k < first.length) {
-      const t = el('text', { x: first[k][0] + unit * 3, y: -first[k][1], 'font-size': unit * 3,
+      const t = el('text', { x: first[k][0] + unit * 3, y: -first[k][1], 'font-size': Math.max(unit * 3, 11 * pxUnit),
         class: 'label' }, svg);
       t.textContent = `t=${times[k].toFixed(1)}s`;
     }
@@ -136,6 +176,7 @@ function drawMap(paths, zones, times) {
   svg.replaceChildren();
   svg.setAttribute('viewBox', `${b[0] - 4 * unit} ${-b[3] - 4 * unit} ${w + 8 * unit} ${h + 8 * unit}`);
   svg.dataset.key = drawnKey;
+  pxUnit = pxToUnits(svg, w + 8 * unit, h + 8 * unit, 1);
   drawStatic(svg, { ...scene, bounds: b }, zones, unit);   // the road runs the full view
   const shown = new Set([...Object.keys(paths), ...(scene.other ? ['other'] : [])]);
   for (const k of ['A', 'B', 'learned', 'other']) {
@@ -156,6 +197,7 @@ function drawMap(paths, zones, times) {
     timed[key] = paths[key].poses;
   });
   drawMarkers(svg, scene, unit);
+  drawZoneNames(svg, scene, zones, LABEL_PX * pxUnit);
   if (scene.other && times && times.length > 1) {       // a timed situation: Driver
     const ordered = {};
     for (const key of keys) ordered[key] = timed[key];
@@ -169,24 +211,78 @@ function drawRegret() {
   const svg = document.getElementById('regret');
   const pts = doc.regret || [];
   svg.replaceChildren();
-  const W = 300, H = 120, pad = 24;
+  const W = 320, H = 150, left = 56, right = 10, top = 10, bottom = 32;
   svg.setAttribute('viewBox', `0 0 ${W} ${H}`);
   const budget = (doc.status && doc.status.max_iterations) || (doc.query && doc.query.max_iterations) || 1;
   const nmax = Math.max(budget, ...pts.map((p) => p[0]), 1);
   const vmax = Math.max(...pts.map((p) => p[1]), 1e-9);
-  const X = (k) => pad + (W - 2 * pad) * k / nmax;
-  const Y = (v) => H - pad - (H - 2 * pad) * v / vmax;
-  el('line', { x1: pad, x2: W - pad, y1: H - pad, y2: H - pad, stroke: '#adb5bd' }, svg);
-  el('line', { x1: pad, x2: pad, y1: pad / 2, y2: H - pad, stroke: '#adb5bd' }, svg);
-  const t = el('text', { x: W / 2, y: H - 6, 'font-size': 10, 'text-anchor': 'middle' }, svg);
-  t.textContent = 'answers';
-  const top = el('text', { x: pad + 2, y: pad / 2 + 8, 'font-size': 9 }, svg);
-  top.textContent = vmax.toPrecision(3);
+  const X = (k) => left + (W - left - right) * k / nmax;
+  const Y = (v) => H - bottom - (H - top - bottom) * v / vmax;
+  const axis = (x1, y1, x2, y2) => el('line', { x1, y1, x2, y2, stroke: '#495057' }, svg);
+  const text = (x, y, t, anchor, cls) => {
+    const e = el('text', { x, y, 'text-anchor': anchor, class: cls || 'axis' }, svg);
+    e.textContent = t;
+    return e;
+  };
+  axis(left, H - bottom, W - right, H - bottom);
+  axis(left, top, left, H - bottom);
+  const step = Math.max(1, Math.ceil(nmax / 10));
+  for (let k = 0; k <= nmax; k += step) {
+    axis(X(k), H - bottom, X(k), H - bottom + 4);
+    text(X(k), H - bottom + 15, String(k), 'middle');
+  }
+  for (const v of [0, vmax / 2, vmax]) {
+    axis(left - 4, Y(v), left, Y(v));
+    text(left - 6, Y(v) + 4, pts.length ? Number(v.toPrecision(2)).toString() : (v ? '' : '0'), 'end');
+  }
+  text((left + W - right) / 2, H - 3, 'answers given', 'middle');
+  const ylab = text(11, (top + H - bottom) / 2, 'open regret', 'middle');
+  ylab.setAttribute('transform', `rotate(-90 11 ${(top + H - bottom) / 2})`);
   if (pts.length) {
     el('polyline', { points: pts.map(([k, v]) => `${X(k)},${Y(v)}`).join(' '), fill: 'none',
       stroke: colour('learned'), 'stroke-width': 2, class: 'regret-line' }, svg);
     for (const [k, v] of pts) el('circle', { cx: X(k), cy: Y(v), r: 3, fill: colour('learned'), class: 'regret-point' }, svg);
   }
+}
+
+function learnerGone(d) {
+  return !!(d.learner && d.learner.alive === false);
+}
+
+function setMessage(text, ok) {
+  const msg = document.getElementById('message');
+  msg.textContent = text;
+  msg.className = ok ? 'ok' : '';
+}
+
+function showControls(d) {
+  const q = d.query;
+  const gone = learnerGone(d);
+  const ask = !!q && !d.done && !gone;
+  const same = !!(q && q.equal_answers);
+  for (const k of ['A', 'B', 'same']) {
+    // while the learner is gone a click is refused with a message, so they stay clickable
+    const b = document.getElementById(`btn-${k}`);
+    b.disabled = (!ask && !gone) || busy;
+    b.setAttribute('aria-disabled', String(!ask));
+  }
+  document.getElementById('btn-same').hidden = !same;
+  document.getElementById('keys-same').hidden = !same;
+  const canUndo = d.undo_id != null && !gone;
+  document.getElementById('btn-undo').disabled = !canUndo || busy;
+  if (d.undo_id !== undoFor) confirmUndo(false);   // the answer it named is no longer the last
+  document.getElementById('undo-question').textContent =
+    `Undo your answer to query ${d.undo_id}? The learner asks it again.`;
+  if (!gone && refusedWhileGone) {
+    refusedWhileGone = false;
+    setMessage('The learner is back: answer the query shown.', true);
+  }
+  const banner = document.getElementById('gone');
+  banner.hidden = !gone;
+  const why = gone ? (d.learner.reason || 'the learner is not running') : '';
+  banner.textContent = gone ? `${why[0].toUpperCase()}${why.slice(1)}. ` +
+    'Answers are not taken now; this page carries on by itself when it is back.' : '';
+  document.body.dataset.learner = gone ? 'gone' : (d.learner && d.learner.alive ? 'alive' : 'unknown');
 }
 
 function show(d) {
@@ -195,10 +291,7 @@ function show(d) {
   const status = d.status || {};
   const progress = document.getElementById('progress');
   const done = document.getElementById('done');
-  const ask = !!q && !d.done;
-  for (const k of ['A', 'B', 'same']) document.getElementById(`btn-${k}`).disabled = !ask;
-  document.getElementById('btn-same').hidden = !(q && q.equal_answers);
-  document.getElementById('btn-undo').disabled = d.undo_id == null;
+  showControls(d);
   done.hidden = !d.done;
   let key;
   // the learned path is the plan of the final estimate (not a late one of an earlier answer)
@@ -222,10 +315,7 @@ function show(d) {
   }
   if (key !== drawnKey) {
     drawnKey = key;
-    busy = false;
-    if (d.done) drawMap(learned ? { learned: learned } : {}, [], learned ? learned.times : null);
-    else if (q) drawMap({ A: q.A, B: q.B }, q.zones || [], q.A.times);
-    else drawMap({}, [], null);
+    drawCurrent();
     document.body.dataset.view = key;
     if (q && !d.done) {
       // publish -> drawn: the learner's stamp to the frame after the drawing (same clock)
@@ -244,36 +334,86 @@ function show(d) {
   drawRegret();
 }
 
+function drawCurrent() {
+  const d = doc;
+  const q = d.query;
+  const learned = d.done && d.learned && d.learned.iteration === d.done.iterations ? d.learned : null;
+  if (d.done) drawMap(learned ? { learned: learned } : {}, [], learned ? learned.times : null);
+  else if (q) drawMap({ A: q.A, B: q.B }, q.zones || [], q.A.times);
+  else drawMap({}, [], null);
+}
+
+const WORDS = { A: 'A is better', B: 'B is better', same: 'about the same', undo: 'undo' };
+
 async function answer(word) {
   const d = doc;
   if (busy) return;
+  if (learnerGone(d)) {
+    refusedWhileGone = true;
+    setMessage(`Not sent: ${d.learner.reason || 'the learner is not running'}. Answer again when it is back.`);
+    return;
+  }
   const qid = word === 'undo' ? d.undo_id : (d.query && !d.done ? d.query.id : null);
   if (qid == null) return;
   busy = true;
-  const msg = document.getElementById('message');
+  showControls(d);
+  setMessage(`Sending "${WORDS[word]}" for query ${qid}…`, true);
   try {
     const r = await fetch('answer', { method: 'POST',
       headers: { 'Content-Type': 'application/json', 'X-Console-Token': TOKEN },
       body: JSON.stringify({ query_id: qid, answer: word }) });
     const body = await r.json();
-    msg.textContent = r.ok ? '' : `not sent: ${body.error}`;
-    if (r.ok) { metrics.sent.push(body.sent); setTimeout(() => { busy = false; }, 3000); } else busy = false;
+    if (r.ok) {
+      metrics.sent.push(body.sent);
+      setMessage(`Taken: "${WORDS[word]}" for query ${qid}.`, true);
+    } else {
+      setMessage(`Not taken: ${body.error}`);
+    }
   } catch (e) {
-    msg.textContent = `not sent: ${e}`;
+    setMessage(`Not sent: the console cannot be reached (${e.message || e}). It reconnects by itself; answer again then.`);
+  } finally {
     busy = false;
+    showControls(doc);
   }
 }
 
-for (const b of document.querySelectorAll('button[data-answer]')) {
-  b.addEventListener('click', () => answer(b.dataset.answer));
+function confirmUndo(open) {
+  undoFor = open ? doc.undo_id : null;
+  document.getElementById('undo-confirm').hidden = !open;
+  document.getElementById('btn-undo').hidden = open;
 }
+
+document.getElementById('btn-A').addEventListener('click', () => answer('A'));
+document.getElementById('btn-B').addEventListener('click', () => answer('B'));
+document.getElementById('btn-same').addEventListener('click', () => answer('same'));
+document.getElementById('btn-undo').addEventListener('click', () => confirmUndo(true));
+document.getElementById('btn-undo-no').addEventListener('click', () => confirmUndo(false));
+document.getElementById('btn-undo-yes').addEventListener('click', () => { confirmUndo(false); answer('undo'); });
 document.addEventListener('keydown', (e) => {
-  if (e.ctrlKey || e.metaKey || e.altKey) return;
+  if (e.ctrlKey || e.metaKey || e.altKey || e.repeat) return;
   const k = e.key.toLowerCase();
-  const word = { a: 'A', b: 'B', s: 'same', '=': 'same', u: 'undo', backspace: 'undo' }[k];
+  const confirming = !document.getElementById('undo-confirm').hidden;
+  if (confirming && (k === 'y' || k === 'n' || k === 'escape')) {
+    e.preventDefault();
+    confirmUndo(false);
+    if (k === 'y') answer('undo');
+    return;
+  }
+  if (k === 'u' && !document.getElementById('btn-undo').disabled) {
+    e.preventDefault();
+    confirmUndo(true);
+    return;
+  }
+  const word = { a: 'A', b: 'B', s: 'same', '=': 'same' }[k];
   if (!word || (word === 'same' && document.getElementById('btn-same').hidden)) return;
   e.preventDefault();
   answer(word);
+});
+
+let resizeTimer = null;
+window.addEventListener('resize', () => {
+  clearTimeout(resizeTimer);
+  resizeTimer = setTimeout(() => { if (drawnKey !== null) drawCurrent(); }, 150);
 });
 
 function connect() {
@@ -283,7 +423,13 @@ function connect() {
   es.onopen = () => {
     conn.textContent = 'connected to the console';
     metrics.openedAt = metrics.openedAt || Date.now();
+    const msg = document.getElementById('message');
+    if (msg.textContent.includes('cannot be reached')) setMessage('Reconnected to the console.', true);
   };
-  es.onerror = () => { conn.textContent = 'connection lost: reconnecting…'; };
+  es.onerror = () => {
+    conn.textContent = 'connection to the console lost: reconnecting…';
+    document.body.dataset.console = 'lost';
+  };
+  es.addEventListener('open', () => { document.body.dataset.console = 'connected'; });
 }
 connect();

@@ -38,6 +38,7 @@ class LatticeScenario(Scenario):
     p: float = 0.85
     description: str = ''
     source: str = '<dict>'
+    labels: dict = field(default_factory=dict)      # zone name -> display name (``label:``)
     _planners: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -148,15 +149,8 @@ def _lattice(data: Mapping[str, Any], src: str) -> Lattice:
     if not isinstance(origin, (list, tuple)) or len(origin) != 2:
         raise ScenarioError(f'{src}: grid.origin must be [x, y]')
 
-    areas_raw = _need(data, 'areas', src)
-    if isinstance(areas_raw, Mapping):
-        items = list(areas_raw.items())
-    elif isinstance(areas_raw, list):
-        items = [(_need(a, 'name', f'{src}: areas[{k}]'), _need(a, 'cells', f'{src}: areas[{k}]'))
-                 for k, a in enumerate(areas_raw)]
-    else:
-        raise ScenarioError(f'{src}: areas must be a mapping of name to [x0, x1, y0, y1]')
-    areas = [Area(str(n), *_ints(r, 4, f'{src}: areas.{n}')) for n, r in items]
+    items = _area_items(_need(data, 'areas', src), src)
+    areas = [Area(str(n), *_ints(r, 4, f'{src}: areas.{n}')) for n, r, _ in items]
 
     lat_cfg = data.get('lattice', {}) or {}
     if int(lat_cfg.get('headings', 4)) != 4:
@@ -169,6 +163,37 @@ def _lattice(data: Mapping[str, Any], src: str) -> Lattice:
                        origin=(float(origin[0]), float(origin[1])))
     except ValueError as exc:
         raise ScenarioError(f'{src}: {exc}') from None
+
+
+def _area_items(raw: Any, src: str) -> list[tuple[str, Any, str]]:
+    """
+    Return ``(name, cells, label)`` of each area of ``areas:``, a mapping or a list.
+
+    An area is ``name: [x0, x1, y0, y1]``, or ``name: {cells: [...], label: 'top aisle'}``
+    (the label is the zone's display name for a person; default: none), or in a list
+    ``{name: ..., cells: [...], label: ...}``.
+    """
+    if isinstance(raw, Mapping):
+        pairs = [(str(n), v) for n, v in raw.items()]
+    elif isinstance(raw, list):
+        pairs = [(str(_need(a, 'name', f'{src}: areas[{k}]')), a) for k, a in enumerate(raw)]
+    else:
+        raise ScenarioError(f'{src}: areas must be a mapping of name to [x0, x1, y0, y1]')
+    out = []
+    for name, value in pairs:
+        where = f'{src}: areas.{name}'
+        if not isinstance(value, Mapping):
+            out.append((name, value, ''))
+            continue
+        unknown = sorted(set(value) - {'name', 'cells', 'label'})
+        if unknown:
+            raise ScenarioError(f'{where}: unknown keys {unknown} (an area has cells and label)')
+        label = value.get('label', '')
+        if not isinstance(label, str) or len(label) > 60 or (label and not label.strip()):
+            raise ScenarioError(f'{where}.label: expected a short text (at most 60 '
+                                f'characters), got {label!r}')
+        out.append((name, _need(value, 'cells', where), label.strip()))
+    return out
 
 
 def _start_goal_pairs(data: Mapping[str, Any], src: str) -> list[StartGoal]:
@@ -240,6 +265,7 @@ def lattice_scenario_from_dict(data: Mapping[str, Any], source: str = '<dict>'
     if sense is not Sense.COST:
         raise ScenarioError(f'{src}: lattice scenarios are cost tasks (sense: cost)')
     lattice = _lattice(data, src)
+    labels = {n: label for n, _, label in _area_items(data['areas'], src) if label}
     pairs = _start_goal_pairs(data, src)
     space = _weight_space(data, lattice, src)
     learn = data.get('learning', {}) or {}
@@ -252,7 +278,8 @@ def lattice_scenario_from_dict(data: Mapping[str, Any], source: str = '<dict>'
 
     scen = LatticeScenario(name=name, sense=sense, lattice=lattice, start_goal_pairs=tuple(pairs),
                            weight_space=space, bank_size=bank_size, p=p,
-                           description=str(data.get('description', '')), source=src)
+                           description=str(data.get('description', '')), source=src,
+                           labels=labels)
     for k in range(len(pairs)):  # start/goal in free cells, goal reachable: checked here
         try:
             scen.planner(k)
