@@ -30,7 +30,7 @@ def _vec(**kw):
 def test_wording_names_zones_and_time():
     a = _vec(aisle_y4_a=120.0, aisle_y4_b=120.0, aisle_y0_a=30.0, time=500.0)
     b = _vec(aisle_y0_a=150.0, time=520.0)
-    text = describe(NAMES, a, b, KINDS, SCEN.labels)
+    text = describe(NAMES, a, b, KINDS, SCEN.display_names())
     assert text == ('A drives 120 m more through each of lower cross aisle (left and middle), '
                     '240 m more in all; 120 m less through bottom aisle (left); takes 20 s less')
     assert zones_that_differ(NAMES, a, b, KINDS) == ['aisle_y4_a', 'aisle_y4_b', 'aisle_y0_a']
@@ -47,15 +47,15 @@ def test_wording_says_every_difference_and_per_zone_or_in_all():
              aisle_x5_low=30.0, time=900.0)
     b = _vec(aisle_y4_a=120.0, aisle_y4_b=120.0, aisle_y4_c=120.0, aisle_x15_mid=90.0,
              time=880.0)
-    text = describe(NAMES, a, b, KINDS, SCEN.labels)
+    text = describe(NAMES, a, b, KINDS, SCEN.display_names())
     assert 'smaller' not in text and text.endswith('takes 20 s more')
     assert ('120 m more through each of upper cross aisle (left, middle and right), 360 m more '
             'in all') in text
     assert '90 m more through left side aisle; 90 m less through right side aisle' in text
     assert '30 m more through left passage (low)' in text
     many = describe(NAMES, _vec(**{n: 30.0 * (k + 1) for k, n in enumerate(NAMES)}), _vec(),
-                    KINDS, SCEN.labels)
-    assert all(label in many for label in SCEN.labels.values()) and 's more' in many
+                    KINDS, SCEN.display_names())
+    assert all(label in many for label in SCEN.display_names().values()) and 's more' in many
 
 
 def test_wording_of_unitless_features():
@@ -69,7 +69,8 @@ def test_wording_of_unitless_features():
 def test_zone_labels_come_from_the_scenario_and_are_checked(tmp_path):
     from pref_learning_ros.environments import load_scenario as load
     from pref_learning_ros.errors import ScenarioError
-    assert SCEN.labels['aisle_y12_a'] == 'top aisle (left)' and len(SCEN.labels) == 18
+    labels = SCEN.display_names()
+    assert labels['aisle_y12_a'] == 'top aisle (left)' and len(labels) == 18
     assert scene_of(SCEN)['zones'][9] == {'name': 'aisle_y12_a', 'label': 'top aisle (left)',
                                           'rect': [30.0, 360.0, 150.0, 390.0]}
     base = ('name: t\ngrid: {cell_size: 1.0, width: 4, height: 1}\n'
@@ -77,7 +78,7 @@ def test_zone_labels_come_from_the_scenario_and_are_checked(tmp_path):
     for areas, want in [('  - {name: z, cells: [1, 2, 0, 1], label: dock}\n', {'z': 'dock'}),
                         ('  z: [1, 2, 0, 1]\n', {})]:
         (tmp_path / 'ok.yaml').write_text(base + areas)
-        assert load(str(tmp_path / 'ok.yaml')).labels == want
+        assert load(str(tmp_path / 'ok.yaml')).display_names() == want
     for areas, why in [('  z: {cells: [1, 2, 0, 1], label: 7}\n', 'short text'),
                        ('  z: {cells: [1, 2, 0, 1], colour: red}\n', 'unknown keys'),
                        ('  z: {label: dock}\n', "missing key 'cells'")]:

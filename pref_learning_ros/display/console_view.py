@@ -27,7 +27,7 @@ class ConsoleView:
         self.state = state
         self.names = scenario.feature_names
         self.kinds = feature_kinds(self.names, scenario.environment)
-        self.labels = dict(scenario.labels)
+        self.labels = scenario.display_names()
         self._equal = False                      # the learner's status says it takes 'same'
         self.scene = scene_of(scenario, pair)
         self._summary: Optional[dict[str, Any]] = None

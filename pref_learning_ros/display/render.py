@@ -29,8 +29,8 @@ def _draw_static(ax, scene: Scene, zones: Sequence[str]) -> None:
                                facecolor='#ffe066', edgecolor='#e67700' if hot else '#ced4da',
                                alpha=0.75 if hot else 1.0, zorder=1))
         if hot:
-            ax.text(0.5 * (x0 + x1), 0.5 * (y0 + y1), z['name'], ha='center', va='center',
-                    fontsize=7, color='#5c3c00', zorder=5)
+            ax.text(0.5 * (x0 + x1), 0.5 * (y0 + y1), z.get('label', z['name']), ha='center',
+                    va='center', fontsize=7, color='#5c3c00', zorder=5)
     lanes = scene.get('lanes') or []
     if lanes:
         w = scene.get('lane_width', 0.17)
@@ -128,7 +128,8 @@ def render_query(scenario, path_a, path_b, out: str, pair: int = 0) -> str:
     kinds = feature_kinds(names, scenario.environment)
     return draw(scene_of(scenario, pair), {'A': path_a.poses, 'B': path_b.poses}, out,
                 title=f'{scenario.name}: which path is better?',
-                caption=describe(names, path_a.features, path_b.features, kinds),
+                caption=describe(names, path_a.features, path_b.features, kinds,
+                                 scenario.display_names()),
                 zones=zones_that_differ(names, path_a.features, path_b.features, kinds),
                 times=path_a.times if scenario.environment == 'driver' else None)
 

@@ -64,7 +64,8 @@ def lattice_scene(scenario: Any, pair: int = 0) -> Scene:
     """Return the scene of a grid scenario: racks, zones, start and goal of one pair."""
     lat = scenario.lattice
     c, (ox, oy) = lat.cell_size, lat.origin
-    zones = [{'name': a.name, 'label': label_of(a.name, scenario.labels),
+    labels = scenario.display_names()
+    zones = [{'name': a.name, 'label': label_of(a.name, labels),
               'rect': [ox + a.x0 * c, oy + a.y0 * c, ox + a.x1 * c, oy + a.y1 * c]}
              for a in lat.areas]
     sg = scenario.start_goal_pairs[pair]

@@ -18,14 +18,13 @@ defaults here, so callers never probe with ``hasattr``:
 - ``prepare``: build caches once before many runs (default: nothing to build);
 - ``build_caches``: the ``bank build`` subcommand's work (default: nothing to build);
 - ``describe``: what ``pref-learning check`` prints (default: one line of sizes);
-- ``labels``: the display names of zones for a person (default: none; lattice ``label:``).
+- ``display_names``: each zone's name for a person, its ``label:`` (default: none).
 """
 
 from __future__ import annotations
 
 import abc
-from types import MappingProxyType
-from typing import Any, Mapping, Optional, Protocol, Sequence
+from typing import Any, Optional, Protocol, Sequence
 
 import numpy as np
 from pref_learning_ros.core.bank import Bank
@@ -64,12 +63,15 @@ class Scenario(abc.ABC):
     source: str
     description: str
     start_goal_pairs: Sequence[Any]
-    labels: Mapping[str, str] = MappingProxyType({})   # zone name -> display name (``label:``)
 
     @property
     @abc.abstractmethod
     def feature_names(self) -> tuple[str, ...]:
         """Return the feature names, in the order of every feature and weight vector."""
+
+    def display_names(self) -> dict[str, str]:
+        """Return ``{zone name: display name}`` for the zones given a ``label:`` (default none)."""
+        return {}
 
     @property
     def dim(self) -> int:

@@ -179,7 +179,7 @@ class OperatorMode:
             return f'(differences not shown: {exc})'
         return wording.describe(names, fa, fb,
                                 wording.feature_kinds(names, self.scenario.environment),
-                                self.scenario.labels)
+                                self.scenario.display_names())
 
     def _show(self, without_map: bool = False) -> None:
         key = self._pending_key

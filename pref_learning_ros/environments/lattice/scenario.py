@@ -38,12 +38,16 @@ class LatticeScenario(Scenario):
     p: float = 0.85
     description: str = ''
     source: str = '<dict>'
-    labels: dict = field(default_factory=dict)      # zone name -> display name (``label:``)
+    area_labels: dict = field(default_factory=dict)     # area name -> its ``label:``
     _planners: dict = field(default_factory=dict, repr=False)
 
     @property
     def feature_names(self) -> tuple[str, ...]:
         return self.lattice.feature_names
+
+    def display_names(self) -> dict[str, str]:
+        """Return ``{area name: label}`` for the areas given a ``label:``."""
+        return dict(self.area_labels)
 
     def describe(self) -> str:
         """Return the lattice's size and the distinct optimal paths of each start-goal pair."""
@@ -279,7 +283,7 @@ def lattice_scenario_from_dict(data: Mapping[str, Any], source: str = '<dict>'
     scen = LatticeScenario(name=name, sense=sense, lattice=lattice, start_goal_pairs=tuple(pairs),
                            weight_space=space, bank_size=bank_size, p=p,
                            description=str(data.get('description', '')), source=src,
-                           labels=labels)
+                           area_labels=labels)
     for k in range(len(pairs)):  # start/goal in free cells, goal reachable: checked here
         try:
             scen.planner(k)

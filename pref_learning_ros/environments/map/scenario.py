@@ -74,6 +74,10 @@ class MapScenario(Scenario):
         """Display names of the zones (their names where no ``label:`` was given)."""
         return self.zone_labels or self.zone_names
 
+    def display_names(self) -> dict[str, str]:
+        """Return ``{zone name: label}`` for the zones given a ``label:``."""
+        return {n: lab for n, lab in zip(self.zone_names, self.labels) if lab != n}
+
     @property
     def feature_names(self) -> tuple[str, ...]:
         return self.map_lattice.feature_names
