@@ -16,7 +16,7 @@ from __future__ import annotations
 import threading
 from typing import Optional, TextIO
 
-from msg_adapters import msg_to_grid, msg_to_poses, parse_answer, stamp_to_sec
+from msg_adapters import msg_to_grid, msg_to_poses, parse_answer, parse_status, stamp_to_sec
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.display import wording
@@ -25,7 +25,6 @@ from pref_learning_ros.display.console_server import ConsoleState
 from pref_learning_ros.display.scene import scene_of
 from pref_learning_ros.display.terminal import driver_strip, side_by_side
 from std_msgs.msg import String
-import yaml
 
 from .common import guarded, LATCHED, report_fault, trusted
 from .liveness import LearnerWatch
@@ -70,10 +69,8 @@ class OperatorMode:
     def on_status(self, msg: String) -> None:
         """Keep the learner's latest status (acks, refusals, ``equal_answers``)."""
         try:
-            doc = yaml.safe_load(msg.data)
-            if not isinstance(doc, dict):
-                raise ValueError('status must be a YAML mapping')
-        except (yaml.YAMLError, ValueError) as exc:
+            doc = parse_status(msg)
+        except ValueError as exc:
             self._reject('query/status', str(exc).splitlines()[0])
             return
         self._seen.update(status=doc)
