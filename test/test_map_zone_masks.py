@@ -152,3 +152,43 @@ def test_the_nav2_filter_snippet_follows_a_namespace_and_use_sim_time():
     assert server['filter_info_topic'] == keepout['filter_info_topic']
     assert server['mask_topic'] == 'preference_mask'     # what the learner publishes
     assert (server['type'], server['base'], server['multiplier']) == (0, 0.0, 1.0)
+
+
+@pytest.mark.parametrize('zones, reason', [
+    ([], 'must not be empty'),
+    ([5], 'exactly one of mask'),
+    ({'mask': 'SPEED', 'values': {'abc': 'n'}}, "'abc' is not a number"),
+    ({'mask': 'SPEED', 'values': {50: ['a']}}, 'is empty or reserved'),
+    ({'mask': 'SPEED', 'values': {50: 'time'}}, 'is empty or reserved'),
+    ({'mask': 'SPEED', 'values': {50: {'name': 'a', 'colour': 1}}}, 'a zone is a name or'),
+    ({'mask': 'SPEED', 'values': [50]}, 'must map values to zone names'),
+    ({'mask': 'SPEED', 'ranges': [{'name': 'x', 'mask': 'a'}]}, r'expected \[lo, hi\]'),
+    ({'mask': 'SPEED', 'ranges': [{'name': 'x', 'mask': [0, 300]}]}, 'must lie in 1..100'),
+    ({'mask': 'SPEED', 'ranges': [{'name': 'x'}]}, 'a range is'),
+    ({'mask': 'SPEED', 'filter': {'type': 'speed_percent', 'base': 'x'},
+      'values': {50: 'a'}}, "'x' is not a number"),
+    ({'mask': 'SPEED', 'filter': {'type': 1, 'multiplier': 0.0}, 'filter_values': {5: 'a'}},
+     'multiplier 0'),
+    ({'mask': 'SPEED', 'obstacles': 'lethal'}, r'expected \[lo, hi\]'),
+    ({'mask': 'SPEED'}, 'needs values, filter_values, ranges or obstacles'),
+    ({'mask': 'SPEED', 'colour': 1, 'values': {50: 'a'}}, 'unknown keys'),
+    ({'polygons': [{'name': 'a', 'points': [[0, 0], [1, 0], [1, 1]], 'z': 1}]},
+     'expected {name'),
+    ({'polygons': []}, 'non-empty list'),
+])
+def test_bad_zone_configs_are_one_clear_error(tmp_path, zones, reason):
+    speed = str(_speed_mask(tmp_path))
+
+    def fill(x):
+        if isinstance(x, dict):
+            return {k: fill(v) for k, v in x.items()}
+        return speed if x == 'SPEED' else x
+    with pytest.raises(ScenarioError, match=reason):
+        _scenario(tmp_path, fill(zones))
+
+
+def test_a_bad_preference_mask_block_is_one_clear_error(tmp_path):
+    with pytest.raises(ScenarioError, match='preference_mask takes'):
+        _scenario(tmp_path, {'polygons': [{'name': 'a', 'points': [[0.2, 0.2], [0.8, 0.2],
+                                                                   [0.8, 0.6]]}]},
+                  preference_mask=5)
