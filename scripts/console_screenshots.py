@@ -6,18 +6,27 @@ The console's page is served by its own server and view model (``display.console
 learner asks with that seed and run) and the open regret after each earlier answer, then opened
 in Debian's chromium with the browser test's Playwright setup (``test/ros/chromium.py``).
 
-    python scripts/console_screenshots.py [--out docs/images] [--console-only]
+    .venv/bin/python scripts/console_screenshots.py [--out docs/images] [--console-only]
+
+Beside the pictures it writes ``pictures.json``: for each picture the command that made it, the
+learner (``DEFAULT_METHOD``) and a fingerprint of what it draws (``drawn``: the features of the
+paths shown). ``test/test_docs.py`` recomputes the Mobile-S fingerprints and checks every
+learner, so a picture that no longer shows what its caption says fails a test.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import importlib
+import json
 import pathlib
 import sys
 import time
 
+import numpy as np
 from pref_learning_ros.cli import main as cli_main
+from pref_learning_ros.core.methods import DEFAULT_METHOD
 from pref_learning_ros.display.console_server import ConsoleServer, ConsoleState
 from pref_learning_ros.display.console_view import ConsoleView
 from pref_learning_ros.environments import load_scenario
@@ -38,6 +47,31 @@ SHOTS = [('console-mobile-s', 'mobile-s', 0, 3, LAPTOP, False),
          ('console-mobile-s-phone', 'mobile-s', 0, 3, PHONE, False),
          ('console-driver', 'driver', 0, 3, LAPTOP, False),
          ('console-learner-gone-phone', 'mobile-s', 0, 3, PHONE, True)]
+
+
+RENDERS = [('render-query-mobile-s.png', 'mobile-s', 0, 'query', 3),
+           ('render-learned-mobile-s.png', 'mobile-s', 0, 'learned', 10),
+           ('render-query-driver.png', 'driver', 0, 'query', 3)]
+
+
+def drawn(name: str, run: int, what: str, k: int) -> dict:
+    """Return the manifest entry of a picture of query ``k`` (or the path learned after ``k``)."""
+    scen = load_scenario(name)
+    rec = run_once(scen, SimulationConfig(seed=0, iterations=k), run)
+    if what == 'learned':
+        w = np.asarray(rec['estimates'][-1])
+        feats = [scen.planner(rec['start_goal']).optimal_path(w).features]
+    else:
+        bank = scen.run_bank(rec['start_goal'], run_streams(0, run).bank, scen.bank_size)
+        i, j = rec['queries'][k - 1]
+        feats = [bank.paths[bank.path_of[i]].features, bank.paths[bank.path_of[j]].features]
+    text = json.dumps([name, run, what, k, np.round(np.asarray(feats), 6).tolist()])
+    return {'scenario': name, 'run': run, what: k, 'method': DEFAULT_METHOD,
+            'drawn': hashlib.sha256(text.encode()).hexdigest()[:16]}
+
+
+def render_argv(name: str, run: int, what: str, k: int, path: pathlib.Path) -> list[str]:
+    return ['--scenario', name, '--run', str(run), f'--{what}', str(k), '--out', str(path)]
 
 
 def _nonzero(names, f):
@@ -99,22 +133,22 @@ def main() -> int:
     if why:
         print(f'cannot take screenshots: {why}', file=sys.stderr)
         return 1
+    manifest_file = out / 'pictures.json'
+    manifest = json.loads(manifest_file.read_text()) if manifest_file.exists() else {}
     for shot in SHOTS:
         print(f'wrote {screenshot(*shot, out)}')
-    if args.console_only:
-        return 0
-    renders = [
-        ['--scenario', 'mobile-s', '--run', '0', '--query', '3',
-         '--out', str(out / 'render-query-mobile-s.png')],
-        ['--scenario', 'mobile-s', '--run', '0', '--learned', '10',
-         '--out', str(out / 'render-learned-mobile-s.png')],
-        ['--scenario', 'driver', '--run', '0', '--query', '3',
-         '--out', str(out / 'render-query-driver.png')],
-    ]
-    for argv in renders:
+        file, name, run, k = shot[:4]
+        manifest[f'{file}.png'] = {'command': '.venv/bin/python scripts/console_screenshots.py',
+                                   **drawn(name, run, 'query', k)}
+    for file, name, run, what, k in ([] if args.console_only else RENDERS):
+        argv = render_argv(name, run, what, k, out / file)
         if cli_main(['render'] + argv) != 0:
             return 1
-    print(f'{len(SHOTS)} console screenshots and {len(renders)} renders')
+        shown = ' '.join(argv[:-1] + [file])
+        manifest[file] = {'command': f'.venv/bin/pref-learning render {shown}',
+                          **drawn(name, run, what, k)}
+    (out / 'pictures.json').write_text(json.dumps(manifest, indent=1, sort_keys=True) + '\n')
+    print(f'{len(SHOTS)} console screenshots and {len(RENDERS)} renders; {out / "pictures.json"}')
     return 0
 
 

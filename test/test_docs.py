@@ -99,3 +99,49 @@ def test_the_documented_exit_codes_of_render_and_the_demo_are_the_code_s():
     for words in (f'exits {demo.EXIT_OK} only when', f'{demo.EXIT_FAILED} when a node ended',
                   f'{demo.EXIT_USAGE} for a\n  usage error', f'{demo.EXIT_INPUT} for an unknown'):
         assert words in text, f'docs/nodes.md, the demo: {words!r}'
+
+
+def pictures_script():
+    """Import ``scripts/console_screenshots.py``, the one maker of ``docs/images/``."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location('console_screenshots',
+                                                  ROOT / 'scripts' / 'console_screenshots.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_pictures_show_what_their_captions_say_today():
+    """Query 3 of the session is what the pictures of query 3 draw, with today's learner."""
+    import json
+    from pref_learning_ros.core.methods import DEFAULT_METHOD
+    manifest = json.loads((DOCS / 'images' / 'pictures.json').read_text())
+    shown = {p.name for p in (DOCS / 'images').glob('*.png')}
+    assert set(manifest) == shown, 'every picture of docs/images comes from the script'
+    script = pictures_script()
+    redo = '; run .venv/bin/python scripts/console_screenshots.py'
+    for name, entry in manifest.items():
+        assert entry['method'] == DEFAULT_METHOD, f'{name} shows another learner{redo}'
+        if entry['scenario'] == 'mobile-s':              # cheap to recompute (Driver: a bank)
+            what = 'learned' if 'learned' in entry else 'query'
+            now = script.drawn('mobile-s', entry['run'], what, entry[what])
+            assert now['drawn'] == entry['drawn'], f'{name} no longer draws {what} ' \
+                f"{entry[what]} of run {entry['run']}{redo}"
+
+
+COMMAND = re.compile(r'`(?:\.venv/bin/)?(?:python (?:-m )?\S+|pref-learning \w+|\./run \w+|'
+                     r'scripts/\w+\.py)')
+
+
+def test_no_figure_in_the_docs_without_the_command_that_made_it():
+    for page in [ROOT / 'README.md', *sorted(DOCS.glob('*.md'))]:
+        lines = page.read_text().splitlines()
+        for k, line in enumerate(lines):
+            if '![' not in line:
+                continue
+            end = k                                       # a caption may follow a group
+            while end + 1 < len(lines) and ('![' in lines[end + 1] or not lines[end + 1]):
+                end += 1
+            near = '\n'.join(lines[max(0, k - 12):end + 4])
+            assert COMMAND.search(near), \
+                f'{page.name}:{k + 1}: a figure without the command that made it nearby'
