@@ -116,8 +116,10 @@ def test_the_pictures_show_what_their_captions_say_today():
     import json
     from pref_learning_ros.core.methods import DEFAULT_METHOD
     manifest = json.loads((DOCS / 'images' / 'pictures.json').read_text())
-    shown = {p.name for p in (DOCS / 'images').glob('*.png')}
-    assert set(manifest) == shown, 'every picture of docs/images comes from the script'
+    pages = [ROOT / 'README.md', *DOCS.glob('*.md')]
+    used = {m for page in pages for m in re.findall(r'images/([\w.-]+\.png)\)', page.read_text())}
+    assert used <= set(manifest), f'pictures the script does not make: {used - set(manifest)}'
+    assert all((DOCS / 'images' / name).is_file() for name in manifest)
     script = pictures_script()
     redo = '; run .venv/bin/python scripts/console_screenshots.py'
     for name, entry in manifest.items():
