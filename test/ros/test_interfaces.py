@@ -300,3 +300,21 @@ def test_goal_aborts_when_the_learner_fails_or_a_robot_pair_takes_the_answers(gr
     assert not c.send_goal().accepted
     assert learner._last == 'rejected LearnPreference goal: the learner failed: the planner ' \
         'went away (test)'
+
+
+def test_a_planner_service_that_never_answers_is_asked_again_after_the_timeout(graph):
+    hung = OwnPlanner('own_hung', context=graph.context)     # up, but never spun: no reply
+    try:
+        learner, _ = start(graph, planner=False, bank_size=32, request_block=8,
+                           request_timeout=0.5,
+                           planner_services=['/own_hung/compute_paths', '/own_a/compute_paths'])
+        assert graph.spin_until(lambda: learner.typed.pending, 20)
+        graph.spin_for(1.2)                                   # two timeouts: resent, not built
+        assert learner.session is None and learner.replies == {}
+        hung_client = learner.typed.clients[0]                # a resend drops the old call
+        assert len(hung_client._pending_requests) == len(learner.requests) == 4
+        own = graph.add(OwnPlanner, name='own_a')
+        assert graph.spin_until(lambda: learner.session is not None, 30)
+        assert set(learner.reply_from.values()) == {'own_a'} and own.calls >= 4
+    finally:
+        hung.destroy_node()
