@@ -1,120 +1,227 @@
 #!/usr/bin/env python3
 """
-Benchmark the map environment at the size of Nav2's example warehouse.
+Benchmark the map environment on a map of Nav2's warehouse size, today's code against before.
 
-A 1,700 x 1,000-cell map at 0.03 m (51 x 30 m: walls, thin rack rows, pillars, six zones) is
-planned at 0.25 m with 8 headings. Printed: the lattice build time, the time to build Ω of
-200 optimal paths (lattice included), the median answer -> next query time of a learning
-session on that Ω, and the process's peak memory. Targets (issue 10): Ω ≤ 10 s on 2 cores,
-answer -> query ≤ 50 ms median, memory ≤ 2 GB.
+The map (``test/map_helpers.nav2_warehouse``): 1,700 x 1,000 cells at 0.03 m, 51 x 30 m with
+real-size racks (2.2 m deep, 3 m aisles), a dock, a cross aisle, six zones; planned at 0.25 m
+with 8 headings, Ω of 200 weights. Each figure is measured in its own process (so each
+process's peak memory is its own), for the current code and for the code before the map-speed
+work (``test/previous_map_planner.py`` and per-pose ``path_to_msg``), in the same run:
+
+- a new goal -> its first query published, over ROS (planner and learner nodes in one process,
+  a client publishes ``goal_pose`` and waits for the new pair's ``query/summary``);
+- ``pref-learning check`` on the scenario (load, lattice, both start-goal pairs' Ω);
+- answer -> next query over ROS on a robot-given pair (client publish -> next
+  ``query/summary``; the outputs of each estimate are let out between answers, as a person
+  answering gives them time to);
+- peak memory (max RSS) of every process.
+
+Targets (issue 20): <= 2 s, <= 10 s, <= 30 ms median, <= 1 GB. Medians over ``--runs`` runs
+(``--old-runs`` for the slow previous code); the load average is printed.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
-import numpy as np
-from pref_learning_ros.core.bank import Bank
-from pref_learning_ros.core.learning import Learner
-from pref_learning_ros.core.lookahead import LookaheadLearner, VARIANTS
-from pref_learning_ros.core.methods import DEFAULT_METHOD, LOOKAHEAD_METHODS
-from pref_learning_ros.core.session import Session
-from pref_learning_ros.core.users import DeterministicUser, SimulatedUser
-from pref_learning_ros.environments.map.lattice import MapLattice
-from pref_learning_ros.environments.map.loader import cone_space
-from pref_learning_ros.environments.map.mapfile import GridMap
-from pref_learning_ros.environments.map.planner import MapPlanner
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, 'test'))
 
-W, H, RES = 1700, 1000, 0.03
+from map_helpers import nav2_warehouse_scenario  # noqa: E402
+
+GOALS = ((34.7, 21.0), (43.5, 7.0), (-3.0, 22.0))     # rack aisle, charging, office (map frame)
 
 
-def warehouse() -> tuple[GridMap, np.ndarray, tuple[str, ...]]:
-    """Return a synthetic warehouse map (values[y, x]) with six rectangular zones."""
-    v = np.zeros((H, W), np.int8)
-    v[:12], v[-12:], v[:, :12], v[:, -12:] = 100, 100, 100, 100
-    for x0 in range(250, 1500, 110):                 # rack rows: 0.06 m thin steel + gaps
-        for y0 in (150, 560):
-            v[y0:y0 + 300, x0:x0 + 2] = 100
-            v[y0:y0 + 300, x0 + 40:x0 + 42] = 100
-            v[y0 + 140:y0 + 160, x0:x0 + 42] = 0     # a cross gap in each rack
-    v[480:500, 100:700] = 100                         # a wall with doors
-    v[480:500, 300:360] = 0
-    for x in range(200, 1600, 300):                   # pillars
-        v[880:900, x:x + 20] = 100
-    v[-120:-12, -200:-12] = -1                        # unmapped corner
-    zone_of = np.full((H, W), -1, np.int32)
-    zone_of[12:150, 12:-12] = 0                       # main aisle
-    zone_of[150:480, 12:230] = 1                      # dock
-    zone_of[470:530, 230:1500] = 2                    # cross aisle
-    zone_of[860:988, 12:900] = 3                      # pedestrian walkway
-    zone_of[530:860, 1500:1688] = 4                   # charging
-    zone_of[150:460, 700:900] = 5                     # fragile goods
-    names = ('main_aisle', 'dock', 'cross_aisle', 'walkway', 'charging', 'fragile')
-    return GridMap(v, RES, (-5.0, -3.0, 0.0)), zone_of, names
+def use_previous() -> None:
+    """Swap in the code before the map-speed work: its planner and per-pose path messages."""
+    from builtin_interfaces.msg import Time
+    from msg_adapters.paths import path_to_msg
+    import previous_map_planner
+    import pref_learning_ros.environments.map.scenario as scenario
+    import pref_learning_ros.nodes.learner_node as learner_node
+    import pref_learning_ros.nodes.nav_outputs as nav_outputs
+
+    def as_message(path, ns, frame):
+        return path_to_msg(path, Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9), frame)
+    scenario.MapPlanner, scenario.PLAN_THREADS = previous_map_planner.MapPlanner, 1
+    learner_node.path_to_bytes = nav_outputs.path_to_bytes = as_message
+
+
+def child_check(scenario: str) -> dict:
+    """Run ``pref-learning check`` in this process; return its time."""
+    from pref_learning_ros.cli import main
+    t0, c0 = time.perf_counter(), time.process_time()
+    main(['check', '--scenario', scenario])
+    return {'s': time.perf_counter() - t0, 'cpu_s': time.process_time() - c0}
+
+
+def child_ros(scenario: str, goals: int, answers: int, domain: int) -> dict:
+    """Planner + learner + a client in one process: goal -> query, answer -> query."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from pref_learning_ros.nodes.learner_node import LearnerNode
+    from pref_learning_ros.nodes.planner_node import PlannerNode
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    ex = SingleThreadedExecutor(context=ctx)
+    params = [Parameter('scenario', value=scenario)]
+    nodes = [PlannerNode(context=ctx, parameter_overrides=params),
+             LearnerNode(context=ctx, parameter_overrides=params + [
+                 Parameter('max_iterations', value=answers + 5)])]
+    client = Client(ctx)
+    for n in nodes + [client]:
+        ex.add_node(n)
+    try:
+        return session(ex, client, nodes[1], goals, answers)
+    finally:
+        for n in nodes + [client]:
+            ex.remove_node(n)
+            n.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+
+class Client:
+    """A node that sends goals and answers and notes when each query summary arrives."""
+
+    def __new__(cls, ctx):
+        from geometry_msgs.msg import PoseStamped
+        from pref_learning_ros.nodes.common import LATCHED
+        from rclpy.node import Node
+        from std_msgs.msg import String
+        import yaml
+        node = Node('bench_client', context=ctx)
+        node.summaries = []
+
+        def got(msg):
+            node.summaries.append((time.monotonic(), yaml.safe_load(msg.data)))
+        node.create_subscription(String, 'query/summary', got, LATCHED)
+        node.goal_pub = node.create_publisher(PoseStamped, 'goal_pose', 10)
+        node.answer_pub = node.create_publisher(String, 'query/answer', 10)
+        node.String, node.PoseStamped = String, PoseStamped
+        return node
+
+
+def spin_until(ex, done, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not done():
+        ex.spin_once(timeout_sec=0.005)
+    return bool(done())
+
+
+def session(ex, client, learner, goals: int, answers: int) -> dict:
+    """Wait for Ω, then time each new goal's first query and each answer's next query."""
+    assert spin_until(ex, lambda: learner.session is not None, 900), 'Ω was not built'
+    spin_until(ex, lambda: client.goal_pub.get_subscription_count() > 0, 30)
+    goal_s, goal_cpu, answer_ms = [], [], []
+    for k in range(goals):
+        msg = client.PoseStamped()
+        msg.header.frame_id = 'map'
+        msg.pose.position.x, msg.pose.position.y = GOALS[k % len(GOALS)]
+        msg.pose.orientation.w = 1.0
+        n, t0, c0 = len(client.summaries), time.monotonic(), time.process_time()
+        client.goal_pub.publish(msg)
+        assert spin_until(ex, lambda: learner.nav.contexts is not None and
+                          learner.nav.contexts.active == k + 1 and
+                          len(client.summaries) > n, 600), f'goal {k} was not asked about'
+        goal_s.append(client.summaries[-1][0] - t0)
+        goal_cpu.append(time.process_time() - c0)      # CPU of every thread of the process
+        spin_until(ex, lambda: False, 0.6)             # its mask, plan and markers go out
+    for k in range(answers):
+        q = learner.nav.contexts.current
+        n, t0 = len(client.summaries), time.monotonic()
+        client.answer_pub.publish(client.String(data=f'{q.id} {"AB"[k % 2]}'))
+        assert spin_until(ex, lambda: len(client.summaries) > n, 60), f'answer {k} unanswered'
+        answer_ms.append(1e3 * (client.summaries[-1][0] - t0))
+        spin_until(ex, lambda: False, 0.6)
+    return {'goal_s': goal_s, 'goal_cpu_s': goal_cpu, 'answer_ms': answer_ms}
+
+
+def run_child(args, kind: str, impl: str, *extra: str) -> dict:
+    """Run one measurement in a fresh process; return its figures and its peak memory."""
+    cmd = [sys.executable, os.path.abspath(__file__), '--child', kind, '--impl', impl,
+           '--scenario', args.scenario, *extra]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if out.returncode != 0:
+        raise SystemExit(f'{kind}/{impl} failed:\n{out.stderr[-3000:]}')
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def median(runs: list[dict], key: str) -> float:
+    vals = [v for r in runs for v in (r[key] if isinstance(r[key], list) else [r[key]])]
+    return statistics.median(vals)
+
+
+def row(name: str, new: float, old: float, unit: str, target: float, fmt: str) -> str:
+    ok = 'met' if new <= target else 'MISSED'
+    return (f'{name:<34} {new:{fmt}} {unit:<3} {old:{fmt}} {unit:<3} {old / new:7.1f}x   '
+            f'<= {target:g} {unit}: {ok}')
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('--bank', type=int, default=200)
-    ap.add_argument('--answers', type=int, default=40)
-    ap.add_argument('--jobs', type=int, default=2, help='processes planning Ω (default 2)')
-    ap.add_argument('--method', default=DEFAULT_METHOD,
-                    help=f'learner of the session (default {DEFAULT_METHOD}, the node default)')
+    ap.add_argument('--runs', type=int, default=3, help='runs of the current code (median)')
+    ap.add_argument('--old-runs', type=int, default=1, help='runs of the previous code')
+    ap.add_argument('--goals', type=int, default=3, help='new goals per ROS run')
+    ap.add_argument('--answers', type=int, default=20, help='answers per ROS run')
+    ap.add_argument('--child', choices=('check', 'ros'), help=argparse.SUPPRESS)
+    ap.add_argument('--impl', choices=('new', 'old'), default='new', help=argparse.SUPPRESS)
+    ap.add_argument('--scenario', help=argparse.SUPPRESS)
     args = ap.parse_args()
-    grid, zone_of, names = warehouse()
-    t0, c0 = time.perf_counter(), cpu()
-    lat = MapLattice(grid, zone_of, names, 0.25, 0.3, 8, speed=0.5, rotation_time=4.0)
-    t_lat = time.perf_counter() - t0
-    start = grid.local_to_world(1.0, 1.0)
-    goal = grid.local_to_world(40.0, 26.0)
-    planner = MapPlanner(lat, (float(start[0]), float(start[1]), 0.0),
-                         (float(goal[0]), float(goal[1])))
-    t_planner = time.perf_counter() - t0
-    space = cone_space(lat.dim, 0.5, {}, 'bench')
-    rng = np.random.default_rng(0)
-    weights = space.sample(rng, args.bank)
-    paths = planner.optimal_paths(weights, jobs=args.jobs)
-    bank = Bank.build(weights, paths, planner.sense)
-    t_bank, c_bank = time.perf_counter() - t0, cpu() - c0
-    print(f'map {W}x{H} at {RES} m; lattice {lat.nx}x{lat.ny}x{lat.headings} = {lat.n_states} '
-          f'states, {lat.n_edges} edges, {int(lat.node_free.sum())} free nodes')
-    print(f'lattice build            {t_lat:7.2f} s')
-    print(f'planner (reachability)   {t_planner - t_lat:7.2f} s')
-    print(f'{args.bank} optimal paths     {t_bank - t_planner:7.2f} s '
-          f'({1e3 * (t_bank - t_planner) / args.bank:.1f} ms each)')
-    print(f'Omega of {args.bank} total       {t_bank:7.2f} s wall with {args.jobs} processes '
-          f'(target <= 10 s); {c_bank:.2f} s CPU in all processes; {bank.n_paths} distinct '
-          f'paths, {int(np.mean([len(p.poses) for p in paths]))} poses per path on average')
-    print(f'load average while running: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')
-    user = SimulatedUser(space.sample(rng, 1)[0], planner.sense, DeterministicUser(),
-                         np.random.default_rng(1))
-    learner = (LookaheadLearner(bank, VARIANTS[args.method]) if args.method in LOOKAHEAD_METHODS
-               else Learner(bank, p=0.85, method=args.method, seed=0))
-    session = Session(learner, args.answers)
-    lat_ms = []
-    while not session.done:
-        q = session.current
-        choice = user.choose(bank.paths[bank.path_of[q.i]].features,
-                             bank.paths[bank.path_of[q.j]].features)
-        t1 = time.perf_counter()
-        session.submit(q.id, choice)
-        lat_ms.append(1e3 * (time.perf_counter() - t1))
-    print(f'answer -> next query     median {np.median(lat_ms):.2f} ms, max '
-          f'{np.max(lat_ms):.2f} ms over {len(lat_ms)} answers with {args.method} '
-          '(target <= 50 ms median)')
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    print(f'peak memory (max RSS)    {peak:7.0f} MiB in the main process, {child:.0f} MiB in '
-          'the largest worker (forked: shares the lattice pages; target <= 2048 MiB)')
+    if args.child:
+        if args.impl == 'old':
+            use_previous()
+        out = (child_check(args.scenario) if args.child == 'check' else
+               child_ros(args.scenario, args.goals, args.answers,
+                         int(os.environ.get('ROS_DOMAIN_ID', '0'))))
+        out['rss_mib'] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(json.dumps(out))
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        args.scenario = str(nav2_warehouse_scenario(__import__('pathlib').Path(tmp)))
+        report(args)
 
 
-def cpu() -> float:
-    """Return the CPU seconds used by this process and its finished children."""
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
+def report(args) -> None:
+    load0 = os.getloadavg()
+    figures = {}
+    goals = {'new': str(args.goals), 'old': '1'}
+    for impl, n in (('new', args.runs), ('old', args.old_runs)):
+        figures[impl] = {
+            'check': [run_child(args, 'check', impl) for _ in range(n)],
+            'ros': [run_child(args, 'ros', impl, '--goals', goals[impl],
+                              '--answers', str(args.answers)) for _ in range(n)]}
+    new, old = figures['new'], figures['old']
+    print('map 1700x1000 cells at 0.03 m (51 x 30 m, 2.2 m racks, 3 m aisles), planned at '
+          '0.25 m x 8 headings, |Omega| = 200')
+    print(f'current code: median of {args.runs} runs ({args.goals} goals, {args.answers} '
+          f'answers each); previous: {args.old_runs} run(s) (1 goal)')
+    print(f'{"figure":<34} {"current":>12} {"previous":>12} {"ratio":>8}   target')
+    print(row('new goal -> first query (ROS)', median(new['ros'], 'goal_s'),
+              median(old['ros'], 'goal_s'), 's', 2, '8.2f'))
+    print(f'{"  (its CPU time, all threads)":<34} {median(new["ros"], "goal_cpu_s"):8.2f} s   '
+          f'{median(old["ros"], "goal_cpu_s"):8.2f} s')
+    print(row('pref-learning check', median(new['check'], 's'), median(old['check'], 's'),
+              's', 10, '8.2f'))
+    print(f'{"  (its CPU time, all threads)":<34} {median(new["check"], "cpu_s"):8.2f} s   '
+          f'{median(old["check"], "cpu_s"):8.2f} s')
+    print(row('answer -> next query (ROS), median', median(new['ros'], 'answer_ms'),
+              median(old['ros'], 'answer_ms'), 'ms', 30, '8.1f'))
+    rss_new = max(r['rss_mib'] for k in new.values() for r in k)
+    rss_old = max(r['rss_mib'] for k in old.values() for r in k)
+    print(row('peak memory, largest process', rss_new, rss_old, 'MiB', 1024, '8.0f'))
+    load1 = os.getloadavg()
+    print(f'load average (1 min) {load0[0]:.1f} at the start, {load1[0]:.1f} at the end, '
+          f'5 min {load1[1]:.1f}, on {os.cpu_count()} cores')
 
 
 if __name__ == '__main__':

@@ -100,9 +100,26 @@ def driver_scene(scenario: Any, pair: int = 0) -> Scene:
     }
 
 
+def map_scene(scenario: Any, pair: int = 0) -> Scene:
+    """Return the scene of a map scenario: the map drawn small, named zones, start and goal."""
+    from pref_learning_ros.environments.map.drawing import drawable_grid, zone_rects
+    cells, res, (ox, oy) = drawable_grid(scenario.grid)
+    sg = scenario.start_goal_pairs[pair]
+    h, w = cells.shape
+    return {
+        'environment': scenario.environment, 'name': scenario.name,
+        'bounds': [ox, oy, ox + w * res, oy + h * res],
+        'obstacles': rects_of(cells > 0, res, (ox, oy)),
+        'zones': zone_rects(scenario.grid, scenario.zone_of, scenario.zone_names),
+        'start': [float(v) for v in sg.start], 'goal': [float(v) for v in sg.goal],
+        'lanes': [], 'other': None, 'cell': res,
+    }
+
+
 SCENE_BUILDERS: dict[str, Callable[[Any, int], Scene]] = {
     'lattice': lattice_scene,
     'driver': driver_scene,
+    'map': map_scene,
 }
 
 

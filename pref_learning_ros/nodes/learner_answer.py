@@ -9,6 +9,7 @@ the verdict on ``query/status``: a service reply or a test reads it directly.
 
 from __future__ import annotations
 
+import time
 from typing import Callable, NamedTuple, Optional
 
 from msg_adapters import rejection_hint
@@ -58,6 +59,8 @@ class AnswerTaking:
         try:
             if pairs:
                 note = self.nav.on_answer(query_id, choice, source)
+                if t0 is not None and self.nav.contexts.current is not None:
+                    self.latencies_ms.append(1e-6 * (time.time_ns() - t0))   # query is out
                 self.accepted, self.ack = self.accepted + 1, self.nav.last_ack
                 self._note(note)
                 return self._told(Outcome(True, '', self.open_query_id()))

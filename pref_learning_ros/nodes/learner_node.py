@@ -297,9 +297,11 @@ class LearnerNode(AnswerTaking, GuardedNode):
                                                 f'query {q_id}'))
         if self.typed is not None:
             self.typed.on_query(pa, pb, q_id, stamp)
+        it = self.nav.iteration if self.nav is not None else None    # a robot pair's session
         self.summary_pub.publish(query_summary(
-            q_id, self.session.iteration, self.max_iterations, self.names, pa.features,
-            pb.features, answer_topic=self.answer_sub.topic_name, stamp=stamp_to_sec(stamp)))
+            q_id, self.session.iteration if it is None else it, self.max_iterations,
+            self.names, pa.features, pb.features, answer_topic=self.answer_sub.topic_name,
+            stamp=stamp_to_sec(stamp)))
         self._t_query = time.monotonic()
 
     def _after_answer(self, t0: Optional[int] = None) -> None:

@@ -130,23 +130,38 @@ def status_doc(node: Any) -> dict[str, Any]:
                 'stamp': round(time.time(), 3), 'instance': node.instance})
     if node.journal is not None:
         doc['session'] = node.cfg['session']
-    _pair_status(doc, getattr(node, 'nav', None))
     if node.latencies_ms:
         doc['answer_to_query_ms'] = round(node.latencies_ms[-1], 3)
         if s is not None and s.done:
             doc['answer_to_query_ms_median'] = round(float(np.median(node.latencies_ms)), 3)
+    _pair_status(doc, getattr(node, 'nav', None), node.latencies_ms)
     doc['last'] = node._last
     return doc
 
 
-def _pair_status(doc: dict[str, Any], nav: Any) -> None:
-    """Add the robot-given pairs' state: active pair, its open query, answers on every pair."""
+def _pair_status(doc: dict[str, Any], nav: Any, latencies_ms: list) -> None:
+    """
+    Describe the one session on a robot-given pair: the session's fields follow the pair.
+
+    Once a goal has opened a pair, ``iteration`` and ``answers`` count every answer of the
+    session (all pairs), ``query_id`` and ``open_regret`` are the active pair's, and the state
+    is ``done`` (with the reason) when nothing more is asked, as for the plain session.
+    """
     if nav is None:
         return
     if nav.pending is not None and doc['state'] != 'failed':
         doc['state'], doc['reason'] = 'waiting', nav.pending
     c = nav.contexts
     if c is not None:
-        doc['pair'] = c.active
-        doc['pair_query_id'] = c.current.id if c.current else None
-        doc['pair_answers'] = ''.join(LETTERS[a.choice] for a in c.answers)
+        letters = ''.join(LETTERS[a.choice] for a in c.answers)
+        doc.update(iteration=len(c.answers), answers=letters, open_regret=c.open_regret,
+                   query_id=c.current.id if c.current else None, pair=c.active,
+                   pair_query_id=c.current.id if c.current else None, pair_answers=letters)
+        if c.current is None and doc['state'] in ('asking', 'done'):
+            doc['state'], doc['reason'] = 'done', c.reason
+            doc.pop('query_age_s', None)
+            if latencies_ms:
+                doc['answer_to_query_ms_median'] = round(float(np.median(latencies_ms)), 3)
+        elif doc['state'] == 'done':             # the file pair's session ended, this pair asks
+            doc['state'] = 'asking'
+            doc.pop('reason', None)

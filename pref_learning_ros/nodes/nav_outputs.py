@@ -26,6 +26,7 @@ import time
 from typing import Any, Callable, Optional
 
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from msg_adapters import matrix_to_msg
 from msg_adapters.markers import (marker_array, query_markers, start_goal_markers,
                                   zone_markers)
 from msg_adapters.nav import check_frame, gridmap_to_msg, occupancy_to_gridmap, pose_xy_yaw
@@ -46,6 +47,7 @@ from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
 from .common import LATCHED, report_fault, VOLATILE
+from .nav_pairs import show_done, weights_label
 
 OUTPUT_DELAY = 0.3            # seconds from an estimate to its mask, plan and markers
 
@@ -190,7 +192,7 @@ class NavOutputs:
 
     def _restore(self) -> str:
         weights, first, learner, history, next_id = self._session
-        c = PairContexts(weights, learner=learner)
+        c = self._contexts(weights, learner)
         c.seed(first, history, next_id)
         try:
             steps = restore(c, self.scenario, self._restoring)   # JournalError: keep nothing
@@ -272,7 +274,7 @@ class NavOutputs:
         x, y = goal
         if self.contexts is None:                 # the first goal: the session's answers so far
             weights, first, learner, history, next_id = self._session
-            self.contexts = PairContexts(weights, learner=learner)
+            self.contexts = self._contexts(weights, learner)
             self.contexts.seed(first, history, next_id)
         q = self.contexts.open_context(bank)
         self._accepted(f'new start-goal pair {self.contexts.active}: goal ({x:.2f}, {y:.2f}), '
@@ -311,11 +313,27 @@ class NavOutputs:
         self.last_ack = f"{c.answers[-1].query_id}:{'AB='[choice]}"
         return f'accepted {self.last_ack} on pair {c.active}'
 
+    def _contexts(self, weights: np.ndarray, learner: Any) -> PairContexts:
+        """Contexts with the node's limits: ``max_iterations`` per session, threshold per pair."""
+        return PairContexts(weights, learner=learner,
+                            max_answers=getattr(self.node, 'max_iterations', None),
+                            stop_threshold=getattr(self.node, 'stop_threshold', 0.0))
+
+    @property
+    def iteration(self) -> Optional[int]:
+        """Return the answers of the session once a robot pair is active (None before)."""
+        return None if self.contexts is None else len(self.contexts.answers)
+
     def _ask(self, q) -> None:
         c = self.contexts
         est = c.estimate()
+        weights_pub = getattr(self.node, 'weights_pub', None)
+        if weights_pub is not None:              # ``plan`` follows: the planner plans this pair
+            weights_pub.publish(matrix_to_msg(est, self.scenario.feature_names, weights_label(
+                len(c.answers), c.active, self.start, self.goal)))
         if q is None:
             self._query_paths = None
+            show_done(self.node, c.reason, len(c.answers))
         else:
             b = c.bank
             pa, pb = b.paths[b.path_of[q.i]], b.paths[b.path_of[q.j]]

@@ -19,10 +19,12 @@ from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.core.model import check_weights, Path
 from pref_learning_ros.environments import load_scenario
+from pref_learning_ros.environments.map.drawing import drawable_grid
 from std_msgs.msg import Float64MultiArray, String
 
 from .common import describe, guarded, GuardedNode, LATCHED, run_node, trusted, VOLATILE
 from .nav_outputs import MapInput
+from .nav_pairs import pair_of_label
 from .planner_service import add_planner_service
 
 
@@ -76,6 +78,7 @@ class PlannerNode(GuardedNode):
         self.pair = int(pair)
         if self.scenario.environment == 'map':      # a live map (and zone mask) rebuilds it
             self.map_input = MapInput(self, self.scenario, self._on_map, self._reject)
+            self._publish_drawable(now)
         self.compute_paths = add_planner_service(self)     # ~/compute_paths, typed
         self._status(event='ready')
         self.get_logger().info(f'planning on {self.scenario.name} pair {pair} '
@@ -86,8 +89,24 @@ class PlannerNode(GuardedNode):
                'served': self.served, 'rejected': self.rejected, **fields}
         self.status_pub.publish(status_line(doc))
 
+    def _planner_for(self, tag: str) -> Any:
+        """Return this node's planner, or a robot pair's when the ``weights`` label names one."""
+        pair = pair_of_label(tag) if self.scenario.environment == 'map' else None
+        if pair is None:
+            return self.planner
+        key = (id(self.scenario), pair)
+        if getattr(self, '_pair_planner', (None,))[0] != key:
+            self._pair_planner = (key, self.scenario.planner_for(*pair))
+        return self._pair_planner[1]
+
+    def _publish_drawable(self, stamp: Any) -> None:
+        """Publish a map scenario's map on ``~/map``, downsampled for the operator's views."""
+        cells, res, origin = drawable_grid(self.scenario.grid)
+        self.map_pub.publish(grid_to_msg(cells, res, origin, self.frame_id, stamp))
+
     def _on_map(self, scenario: Any, summary: str) -> None:
         self.scenario, self.planner = scenario, scenario.planner(self.pair)
+        self._publish_drawable(self.get_clock().now().to_msg())
         self._status(event='map', map=summary)
 
     def _reject(self, what: str, reason: str) -> None:
@@ -122,7 +141,7 @@ class PlannerNode(GuardedNode):
             if w.shape[0] != 1:
                 raise ValueError(f'expected one weight vector, got {w.shape[0]} rows')
             w = check_weights(w[0], self.scenario.dim)
-            path = self.planner.optimal_path(w)
+            path = self._planner_for(tag).optimal_path(w)
         except ValueError as exc:
             self._reject('weights', str(exc))
             return

@@ -40,11 +40,15 @@ class PairContexts:
     """Answers across pairs, the active pair's bank, learner and open query."""
 
     def __init__(self, weights: np.ndarray, p: float = 0.85, form: str = 'excess',
-                 learner: Optional[Any] = None):
+                 learner: Optional[Any] = None, max_answers: Optional[int] = None,
+                 stop_threshold: float = 0.0):
         """
         Follow ``learner``'s kind and settings on every pair (None: p-model maximum regret).
 
         ``p`` and ``form`` are only the default learner's; a given learner keeps its own.
+        ``max_answers`` counts the answers of the whole session (every pair): once reached,
+        nothing more is asked on any pair. ``stop_threshold`` (> 0) stops asking on the active
+        pair once its open regret is below it, as a plain session does; a new pair asks again.
         """
         self.weights = np.asarray(weights, dtype=float)
         self.p, self.form = float(p), form
@@ -53,6 +57,8 @@ class PairContexts:
         self.answers: list[PairAnswer] = []
         self.learner: Optional[Any] = None         # the active pair's learner
         self.current: Optional[Query] = None
+        self.max_answers, self.stop_threshold = max_answers, float(stop_threshold)
+        self.reason = ''                         # why nothing is asked (current is None)
         self._next_id = 1
 
     def seed(self, bank: Bank, answers: Sequence[Answer], first_id: int) -> None:
@@ -96,11 +102,27 @@ class PairContexts:
         self.learner = on_bank(self.template, bank, [a.row for a in self.answers])
         return self._select()
 
-    def _select(self) -> Optional[Query]:
+    @property
+    def open_regret(self) -> float:
+        """Return the active pair's open regret (0 when nothing is left to ask)."""
         try:
-            s = self.learner.select()
+            return float(self.learner.open_regret)
         except NoQueryError:
-            self.current = None
+            return 0.0
+
+    def _select(self) -> Optional[Query]:
+        self.current, self.reason = None, ''
+        if self.max_answers is not None and len(self.answers) >= self.max_answers:
+            self.reason = f'iteration budget of {self.max_answers} reached (answers on every pair)'
+            return None
+        try:
+            if self.stop_threshold > 0 and self.open_regret < self.stop_threshold:
+                self.reason = (f'open regret {self.open_regret:.4g} below the stop threshold '
+                               f'{self.stop_threshold:g} on pair {self.active}')
+                return None
+            s = self.learner.select()
+        except NoQueryError as exc:
+            self.reason = f'nothing to ask on pair {self.active}: {exc}'
             return None
         self.current = Query(id=self._next_id, i=s.i, j=s.j, value=s.value, fallback=s.fallback)
         return self.current
@@ -109,7 +131,8 @@ class PairContexts:
         """Return the open query an answer applies to (``ValueError``: it does not apply)."""
         q = self.current
         if q is None:
-            raise ValueError('no query is open on this start-goal pair')
+            raise ValueError('no query is open on this start-goal pair'
+                             + (f': {self.reason}' if self.reason else ''))
         if query_id is not None and query_id != q.id:
             raise ValueError(f'query {query_id} is not the current query ({q.id})')
         if choice not in (0, 1, 2):
