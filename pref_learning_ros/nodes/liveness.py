@@ -24,8 +24,8 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
                        ReliabilityPolicy)
 from std_msgs.msg import String
 
-STATUS_LEASE_S = 0.2            # offered by the learner's status publisher
-WATCH_LEASE_S = 0.8             # requested by the clients (>= offered, so they match)
+STATUS_LEASE_S = 0.15           # offered by the learner's status publisher
+WATCH_LEASE_S = 0.6             # requested by the clients (>= offered, so they match)
 GRACE_S = 0.5                   # an answer waits this long for a lapse to end before refusal
 STALE_S = 5.0                   # no status for this long: the learner is not responding
 

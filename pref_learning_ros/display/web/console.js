@@ -7,7 +7,7 @@ const TOKEN = new URLSearchParams(location.search).get('token') || '';
 const STRIP = 6;                       // positions marked along a timed path
 const LABEL_PX = 13;                   // zone names on the map, in screen pixels
 const MIN_LABEL_PX = 10.5;             // ... shrunk to fit their zone, never below this
-const metrics = { latencies: [], drawn: [], sent: [] };
+const metrics = { latencies: [], drawn: [], sent: [], learner: [] };
 window.consoleMetrics = metrics;
 let doc = {};
 let drawnKey = null;
@@ -264,7 +264,7 @@ function showControls(d) {
     // while the learner is gone a click is refused with a message, so they stay clickable
     const b = document.getElementById(`btn-${k}`);
     b.disabled = (!ask && !gone) || busy;
-    b.setAttribute('aria-disabled', String(!ask));
+    b.classList.toggle('off', gone);
   }
   document.getElementById('btn-same').hidden = !same;
   document.getElementById('keys-same').hidden = !same;
@@ -282,7 +282,9 @@ function showControls(d) {
   const why = gone ? (d.learner.reason || 'the learner is not running') : '';
   banner.textContent = gone ? `${why[0].toUpperCase()}${why.slice(1)}. ` +
     'Answers are not taken now; this page carries on by itself when it is back.' : '';
-  document.body.dataset.learner = gone ? 'gone' : (d.learner && d.learner.alive ? 'alive' : 'unknown');
+  const said = gone ? 'gone' : (d.learner && d.learner.alive ? 'alive' : 'unknown');
+  if (document.body.dataset.learner !== said) metrics.learner.push([said, Date.now()]);
+  document.body.dataset.learner = said;
 }
 
 function show(d) {
