@@ -166,3 +166,32 @@ def test_stop_and_its_promise():
     assert promise(Paper(), 0.05) is None
     assert 'below the stop threshold' in stop_reason(Paper(), 0.5)
     assert stop_reason(Paper(), 0.1) is None
+
+
+def test_the_stop_reads_a_tempered_posterior_by_hand():
+    """P(error > τ) of the stop: prior × likelihood^γ over the particles, then the weights."""
+    bank = small_bank(n=30, seed=9)
+    st = VARIANTS['lookahead']
+    lr = LookaheadLearner(bank, st)
+    user = SimulatedUser(bank.weights[4], bank.sense, PStepUser(0.9), np.random.default_rng(5))
+    for _ in range(4):
+        q = lr.select()
+        lr.answer(q.id, user.choose(*lr.query_features(q)))
+    prior = np.log(np.array(st.lapse_prior))
+    loglik = np.zeros((bank.size, len(st.temperatures), len(st.lapses)))
+    u = bank.utilities
+    for a in lr.history:
+        pa, pb = bank.path_of[a.i], bank.path_of[a.j]
+        for j, (t, temp), (e, eps) in itertools.product(
+                range(bank.size), enumerate(st.temperatures), enumerate(st.lapses)):
+            loglik[j, t, e] += math.log(lapse_prob(u[pa, j] - u[pb, j], temp, st.nu, eps,
+                                                   a.choice))
+    tempered = np.exp(prior + st.stop_temper * loglik - (prior + st.stop_temper * loglik).max())
+    pi_w = tempered.sum(axis=(1, 2)) / tempered.sum()
+    row = lr._excess[lr.estimate_path()]
+    for tau in (0.1, 0.05, 0.02):
+        assert lr.exceed_probability(tau) == pytest.approx(float(pi_w[row > tau].sum()),
+                                                           abs=1e-12)
+    assert 0.0 < st.stop_temper < 1.0
+    with pytest.raises(ValueError, match='stop_temper'):
+        LookaheadSettings(stop_temper=0.0)

@@ -30,7 +30,8 @@ from pref_learning_ros.core.lookahead_kernels import (masses_of, outcome_masses,
 from pref_learning_ros.core.lookahead_model import (answer_loglik, bayes_path,  # noqa: F401
                                                     davidson_probs, exceed_probability,
                                                     noise_weights, outcome_probs,
-                                                    regret_matrix, STOP_CHANCE, TIE_FLOOR)
+                                                    regret_matrix, STOP_CHANCE,
+                                                    tempered_weights, TIE_FLOOR)
 from pref_learning_ros.core.methods import LOOKAHEAD_METHODS
 from pref_learning_ros.core.model import utility
 from pref_learning_ros.core.queries import RowAnswer
@@ -118,6 +119,7 @@ class LookaheadSettings:
     kernel: str = 'exact'                    # 'pruned': lookahead_kernels.pruned_posterior_regret
     lapses: tuple[float, ...] = (0.0,)       # lapse-rate grid ε (logistic): lookahead_model
     lapse_prior: Optional[tuple[float, ...]] = None     # prior over the lapse grid (None: flat)
+    stop_temper: float = 1.0                 # γ: the stop reads the answers' evidence × γ
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -143,6 +145,8 @@ class LookaheadSettings:
         if self.lapse_prior is not None and (len(self.lapse_prior) != len(self.lapses)
                                              or not all(w > 0 for w in self.lapse_prior)):
             raise ValueError('lapse_prior must give a weight > 0 to every lapse rate')
+        if not 0.0 < self.stop_temper <= 1.0:
+            raise ValueError(f'stop_temper must be in (0, 1], got {self.stop_temper!r}')
         if (self.nu < 0 or not 0.5 < self.p < 1.0 or self.rel < 0 or self.top_paths < 0
                 or self.top_paths == 1):
             raise ValueError('need nu >= 0, 0.5 < p < 1, rel >= 0 and top_paths 0 (all) or >= 2')
@@ -194,8 +198,9 @@ class LookaheadLearner:
         self._rep[bank.path_of[::-1]] = np.arange(bank.size)[::-1]         # first weight per path
         self._lapses = np.array(settings.lapses, dtype=float)
         self._log_post = np.zeros((bank.size, len(self._temps), len(self._lapses)))
-        if settings.lapse_prior is not None:
-            self._log_post += np.log(np.asarray(settings.lapse_prior, dtype=float))
+        self._log_prior = (0.0 if settings.lapse_prior is None
+                           else np.log(np.asarray(settings.lapse_prior, dtype=float)))
+        self._log_post += self._log_prior
         self._pair_cache = PairCache(self._util, self._temps, settings.nu)   # answer-independent
         self.history: list[Answer] = []
         self._pending: Optional[Query] = None
@@ -270,10 +275,17 @@ class LookaheadLearner:
         return float(self._excess[self.estimate_path()] @ self.posterior)
 
     def exceed_probability(self, tau: float) -> float:
-        """Return the posterior probability that the estimate's path error is above ``tau``."""
+        """
+        Return the chance, under the stop's belief, that the estimate's path error exceeds ``tau``.
+
+        The stop's belief is the posterior with the answers' log-likelihood scaled by
+        ``stop_temper`` γ (a tempered posterior: γ < 1 reads each answer as less evidence, for a
+        belief whose model is not the user's); γ = 1 is the posterior itself.
+        """
         if self.bank.n_paths < 2:
             return 0.0
-        return exceed_probability(self._excess[self.estimate_path()], self.posterior, tau)
+        pi_w = tempered_weights(self._log_post, self._log_prior, self.settings.stop_temper)
+        return exceed_probability(self._excess[self.estimate_path()], pi_w, tau)
 
     def should_stop(self, threshold: float) -> bool:
         """Stop when the chance of a path error above ``threshold`` is below ``STOP_CHANCE``."""
@@ -344,12 +356,15 @@ class LookaheadLearner:
 # to the p-step users at p = 0.85 and 0.7 (ε = 0.3, 0.6); chosen on Mobile-S (docs/learners.md)
 LAPSES = (0.0, 0.02, 0.05, 0.15, 0.3, 0.6)
 LAPSE_PRIOR = (0.3, 0.3, 0.15, 0.1, 0.1, 0.05)
+# the stop reads the answers at 0.35 of their weight: the largest γ of {0.45, 0.4, 0.35} whose
+# promise held for every user tried at every τ on Mobile-S runs 0–99 (docs/learners.md)
+STOP_TEMPER = 0.35
 
 # one LookaheadSettings per method name of methods.LOOKAHEAD_METHODS: the public default, then
 # the learner study's variants (methods.STUDY_METHODS), which the CLI and the node do not offer
 VARIANTS: dict[str, LookaheadSettings] = {
     'lookahead': LookaheadSettings(top_paths=100, kernel='pruned', lapses=LAPSES,
-                                   lapse_prior=LAPSE_PRIOR),
+                                   lapse_prior=LAPSE_PRIOR, stop_temper=STOP_TEMPER),
     'lookahead-top30': LookaheadSettings(),
     'lookahead-told': LookaheadSettings(temperatures=(1.0,), nu=0.0),
     'lookahead-nu0': LookaheadSettings(nu=0.0),

@@ -131,3 +131,15 @@ def exceed_probability(excess_row: np.ndarray, pi_w: np.ndarray, tau: float) -> 
     ``w_n`` been the user's weight; ``pi_w`` the belief over the weights (noise summed out).
     """
     return float(pi_w[excess_row > tau].sum())
+
+
+def tempered_weights(log_post: np.ndarray, log_prior: np.ndarray | float, gamma: float
+                     ) -> np.ndarray:
+    """
+    Return the weights' marginal of the belief ``log prior + γ (log post − log prior)``.
+
+    ``log_post`` is (N, G, E) with ``log_prior`` included (broadcast); γ = 1 is the posterior.
+    """
+    t = log_post if gamma == 1.0 else log_prior + gamma * (log_post - log_prior)
+    w = np.exp(t - t.max())
+    return w.sum(axis=(1, 2)) / w.sum()

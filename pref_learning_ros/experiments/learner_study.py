@@ -238,13 +238,14 @@ def _priority(c: Cell) -> tuple:
 
 
 def plan(envs: Sequence[str], methods: Optional[Sequence[str]] = None, runs: int = 200,
-         variants: bool = False) -> list[Cell]:
+         variants: bool = False, only_users: Optional[Sequence[str]] = None) -> list[Cell]:
     """
     Return the study's cells in order of value: every user × method, environment by environment.
 
     ``methods`` defaults to the default learner, Regret, sample-regret and Entropy; with
     ``variants`` the study's lookahead variants (``STUDY_METHODS``) are added on the logistic
-    T = 1 user (the ablation of ``docs/learners.md``).
+    T = 1 user (the ablation of ``docs/learners.md``). ``only_users``: these user labels
+    (``Cell.user``, e.g. ``pstep p=0.85``) only.
     """
     names = list(dict.fromkeys(methods or METHOD_ORDER))
     cells: list[Cell] = []
@@ -252,14 +253,16 @@ def plan(envs: Sequence[str], methods: Optional[Sequence[str]] = None, runs: int
         cells += [Cell(env, m, runs=runs, **u) for u in users(env) for m in names]
         if variants:
             cells += [Cell(env, m, runs=runs) for m in STUDY_METHODS if m not in names]
+    if only_users:
+        cells = [c for c in cells if c.user in only_users]
     return sorted(cells, key=_priority)
 
 
 def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
               methods: Optional[Sequence[str]] = None, only_cached: bool = False,
               log: Callable[[str], None] = print, shard: tuple[int, int] = (0, 1),
-              reproduction: Optional[FsPath] = None, variants: bool = False
-              ) -> dict[str, Any]:
+              reproduction: Optional[FsPath] = None, variants: bool = False,
+              only_users: Optional[Sequence[str]] = None) -> dict[str, Any]:
     """
     Compute (or load) every cell and write ``results.json`` and ``report.md`` to ``out``.
 
@@ -276,7 +279,7 @@ def run_study(envs: Sequence[str], out: FsPath, jobs: int = 1, runs: int = 200,
     scenarios: dict[str, Scenario] = {}
     shared = {} if reproduction is None else reproduction_records(reproduction.parent / 'cache',
                                                                   envs)
-    cells = plan(envs, methods, runs, variants)
+    cells = plan(envs, methods, runs, variants, only_users)
     for pos, cell in enumerate(cells):
         mine = pos % shard[1] == shard[0] and not only_cached
         borrowed = shared.get((cell.env, cell_config(cell)))

@@ -22,6 +22,7 @@ from scipy import stats
 
 TAUS = (0.1, 0.05, 0.02, 0.01)
 REFERENCES = ('regret', 'entropy', 'sample-regret')     # what the default is tested against
+HELD_OUT_FROM = 100      # the stop's γ was chosen on runs 0–99; runs from here are held out
 
 
 def median_zero_from(medians: Sequence[float]) -> int | None:
@@ -81,7 +82,11 @@ def summarise_cell(recs: list[dict[str, Any]]) -> dict[str, Any]:
     if 'open_regret' in recs[0]:
         out['stopping'] = stopping_table(pe, np.array([r['open_regret'] for r in recs]))
     if 'exceed' in recs[0]:
-        out['promise'] = promise_table(pe, np.array([r['exceed'] for r in recs], dtype=float))
+        exceed = np.array([r['exceed'] for r in recs], dtype=float)
+        out['promise'] = promise_table(pe, exceed)
+        held = np.array([r.get('run', k) >= HELD_OUT_FROM for k, r in enumerate(recs)])
+        if held.any():
+            out['promise_held_out'] = promise_table(pe[held], exceed[held])
     return out
 
 
@@ -248,14 +253,24 @@ def main_tables(cells: list[dict[str, Any]], default: str) -> list[str]:
 
 def promise_lines(cells: list[dict[str, Any]]) -> list[str]:
     lines = ['| env | user | τ | runs that stopped | mean stop question | '
-             'stopped with error > τ | promise (≤ 0.1) |', '|---|---|---|---|---|---|---|']
+             'stopped with error > τ | promise (≤ 0.1) | held-out runs 100–199: stopped, '
+             'error > τ |', '|---|---|---|---|---|---|---|---|']
+    word = {None: '—', True: 'holds', False: '**fails**'}
     for c in cells:
-        for s in c.get('promise', []):
-            held = {None: '—', True: 'holds', False: '**fails**'}[s['holds']]
+        held = c.get('promise_held_out') or [{}] * len(c.get('promise', []))
+        for s, h in zip(c.get('promise', []), held):
             lines.append(f"| {c['env']} | {c['user']} | {s['tau']:g} | "
                          f"{_f(s['stopped_share'], 3)} | {_f(s['mean_stop_question'], 3)} | "
-                         f"{_f(s['error_above_tau_share'], 3)} | {held} |")
+                         f"{_f(s['error_above_tau_share'], 3)} | {word[s['holds']]} | "
+                         f"{_f(h.get('stopped_share'), 3)}, "
+                         f"{_f(h.get('error_above_tau_share'), 3)} ({word[h.get('holds')]}) |")
     return lines
+
+
+def _gamma(method: str) -> str:
+    from pref_learning_ros.core.lookahead import VARIANTS
+    st = VARIANTS.get(method)
+    return '—' if st is None else f'{st.stop_temper:g}'
 
 
 def render_report(results: dict[str, Any]) -> str:
@@ -283,9 +298,11 @@ def render_report(results: dict[str, Any]) -> str:
            "## The default against the paper's Regret, Entropy and sample-regret", '',
            *main_tables(main, default),
            f'## The stop of `{default}`: P(path error > τ) < 0.1', '',
-           'Each run stops at its first question at which the posterior probability (over '
-           'weights, temperatures and lapse rates) that the path error exceeds τ is below '
-           '0.1; the promise holds where at most 10 % of the stopped runs end above τ.', '',
+           "Each run stops at its first question at which the stop's belief (the posterior "
+           f"with the answers' evidence × γ = {_gamma(default)}, over weights, temperatures "
+           'and lapse rates) gives a chance below 0.1 that the path error exceeds τ; the '
+           'promise holds where at most 10 % of the stopped runs end above τ. γ was chosen on '
+           'Mobile-S runs 0–99; runs 100–199 are held out.', '',
            *promise_lines([c for c in cells if c['method'] == default]), '']
     if len(ablation) > len(REFERENCES) + 1:
         out += ["## Ablation: the study's lookahead variants (logistic T = 1)", '',
