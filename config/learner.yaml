@@ -10,7 +10,7 @@
     method: lookahead           # any `pref-learning simulate --method` name; regret = the paper
     form: excess                # excess | literal (regret form)
     max_iterations: 10          # answers to collect
-    stop_threshold: 0.0         # stop once the open regret falls below this; 0 = never
+    stop_threshold: 0.0         # stop early at path error tau (docs/nodes.md); 0 = never
     request_block: 50           # weights per planner request while building Omega
     request_timeout: 2.0        # s before an unanswered planner request is sent again
     planner_name: ''            # only replies from this planner ('' = first reply wins)

@@ -1,5 +1,5 @@
 """
-The pilot that chose the default learner's lapse grid (docs/learners.md, "Choosing the noise grid").
+The pilot that chose the default learner's lapse grid (docs/learners.md, "noise grid").
 
 Runs ``simulation.run_once`` (seed 0) with candidate ``LookaheadSettings`` on simulated users and
 prints each one's final median and mean path error and the first question with median 0:

@@ -2,7 +2,8 @@
 Run the learner study of issues 12 and 23 and write reports/learners/{report.md,results.json}.
 
 Usage: ``python scripts/learner_study.py [--env mobile-s ...] [--jobs 1] [--runs 200]
-[--method NAME ...] [--user LABEL ...] [--variants] [--only-cached] [--shard k/n]``. Each cell is cached in
+[--method NAME ...] [--user LABEL ...] [--variants] [--only-cached]
+[--shard k/n]``. Each cell is cached in
 ``reports/learners/cache/``. Without ``--method`` every cell is the default learner, Regret,
 sample-regret or Entropy under one of the study's users; ``--variants`` adds the study's
 lookahead variants on the logistic T = 1 user.
@@ -21,8 +22,8 @@ def main() -> None:
     ap.add_argument('--method', action='append', help='methods (default: the four compared)')
     ap.add_argument('--variants', action='store_true',
                     help=f'add the study variants ({", ".join(LOOKAHEAD_METHODS[1:])})')
-    ap.add_argument('--user', action='append', help="users by label (default: all), e.g. "
-                    "'logistic T=1', 'pstep p=0.85', deterministic, 'same δ=5'")
+    ap.add_argument('--user', action='append', help='users by label (default: all), e.g. '
+                    '"logistic T=1", "pstep p=0.85", deterministic, "same δ=5"')
     ap.add_argument('--jobs', type=int, default=1)
     ap.add_argument('--runs', type=int, default=200)
     ap.add_argument('--out', default='reports/learners')

@@ -117,7 +117,7 @@ def status_doc(node: Any) -> dict[str, Any]:
     else:
         doc['query_id'] = s.current.id if s.current else None
         doc['open_regret'] = float(s.open_regret)
-        said = promise(s.learner, node.stop_threshold)     # the stop's promise, in words
+        said = promise(s.learner, s.stop_threshold)       # the stop's promise, in words
         if said:
             doc['stop_promise'] = said
         doc['answers'] = ''.join(LETTERS[a.choice] for a in s.learner.history)
