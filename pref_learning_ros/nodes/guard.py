@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import difflib
 import functools
+import math
 import re
+import time
 from typing import Any, Callable, Iterable, Optional
 
 from msg_adapters import HistoryError
@@ -133,6 +135,46 @@ def guarded(what: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
                 return None
         return inner
     return wrap
+
+
+class StatusPacer:
+    """
+    Publish a node's status at once, or, within a burst, at most once every ``interval`` s.
+
+    A flood of junk made the learner publish a status line and log a warning per rejected
+    message (about a millisecond each), so its answer queue filled faster than it drained and
+    real answers queued behind the junk. Now the first rejection after a quiet spell is
+    published and logged at once; the rest of a burst is counted, and one status with the
+    latest counts (and one log line saying how many) follows ``interval`` s later.
+    """
+
+    def __init__(self, node: Any, publish: Callable[[], None], log: Callable[[str], None],
+                 interval: float = 0.1) -> None:
+        self._publish, self._log, self.interval = publish, log, interval
+        self._t_last = -math.inf
+        self.held, self._last = 0, ''        # rejections of this burst not yet on status
+        self._timer = node.create_timer(interval, self._flush)
+        self._timer.cancel()
+
+    def request(self, text: str) -> None:
+        """Report ``text`` (a rejection): now, or folded into the burst's next status."""
+        now = time.monotonic()
+        if not self.held and now - self._t_last >= self.interval:
+            self._t_last = now
+            self._log(text)
+            self._publish()
+            return
+        if not self.held:
+            self._timer.reset()
+        self.held, self._last = self.held + 1, text
+
+    def _flush(self) -> None:
+        self._timer.cancel()
+        if not self.held:
+            return
+        n, self.held, self._t_last = self.held, 0, time.monotonic()
+        self._log(f'{n} more input(s) rejected in a burst; the last: {self._last}')
+        self._publish()
 
 
 def closest(name: str, known: Iterable[str]) -> Optional[str]:

@@ -35,6 +35,7 @@ import yaml
 
 from .common import (declare_scenario_streams, describe, guarded, GuardedNode, LATCHED,
                      run_node, trusted, VOLATILE)
+from .guard import StatusPacer
 from .learner_answer import AnswerTaking
 from .learner_journal import must_resume, open_journal, resume
 from .learner_params import ANSWERS, declare_learner_parameters, REPLIES
@@ -96,6 +97,7 @@ class LearnerNode(AnswerTaking, GuardedNode):
         self.features_pub = self.create_publisher(Float64MultiArray, 'query/features', LATCHED)
         self.summary_pub = self.create_publisher(String, 'query/summary', LATCHED)
         self.status_pub = self.create_publisher(String, 'query/status', STATUS_QOS)
+        self._pacer = StatusPacer(self, self._status, self.get_logger().warning)
         self.weights_pub = self.create_publisher(Float64MultiArray, 'weights', LATCHED)
         self.reply_sub = self.create_subscription(Float64MultiArray, 'planner/reply',
                                                   self.on_reply, REPLIES)
@@ -166,8 +168,7 @@ class LearnerNode(AnswerTaking, GuardedNode):
     def _reject(self, what: str, reason: str) -> None:
         self.rejected += 1
         self._last = f'rejected {what}: {reason}'
-        self.get_logger().warning(self._last)
-        self._status()
+        self._pacer.request(self._last)       # a burst of junk: one status per 0.1 s
 
     @guarded('heartbeat')
     def on_heartbeat(self) -> None:

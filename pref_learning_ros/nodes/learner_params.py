@@ -8,14 +8,16 @@ from pref_learning_ros.core.bank import REGRET_FORMS
 from pref_learning_ros.core.methods import ALL_METHODS, DEFAULT_METHOD
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
+from rclpy.qos import HistoryPolicy, QoSProfile
 
 from .common import choice_param, describe, VOLATILE
 
-# Answers come in bursts (an operator tool, a retrying script, junk from another node): a deep
-# queue so no valid answer is dropped behind them.
-ANSWERS = QoSProfile(depth=1000, history=VOLATILE.history, reliability=VOLATILE.reliability,
-                     durability=VOLATILE.durability)
+# Answers come in bursts (an operator tool, a retrying script, junk from another node). KEEP_LAST
+# (depth 1000) dropped the oldest unread answers of a flood silently (the middleware reports no
+# loss for that): KEEP_ALL keeps every answer until it is read, and a reliable writer whose
+# samples do not fit (Fast DDS: 5000 unread) resends them instead of losing them.
+ANSWERS = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_ALL,
+                     reliability=VOLATILE.reliability, durability=VOLATILE.durability)
 REPLIES = QoSProfile(depth=100, history=VOLATILE.history, reliability=VOLATILE.reliability,
                      durability=VOLATILE.durability)
 

@@ -1,11 +1,10 @@
 """Start-up errors of the command line and the scenario file: one line, the documented code."""
 
-import yaml
-
 from pref_learning_ros.environments.loading import _locate, read_scenario_data
 from pref_learning_ros.nodes.common import EXIT_CODES
 import pytest
 from test_node_faults import _node
+import yaml
 
 
 @pytest.mark.parametrize('content, words', [
