@@ -392,3 +392,21 @@ def test_presence_says_gone_when_liveliness_lapses_or_heartbeats_stop():
     q = Presence(stale_s=5.0)                                 # a learner without a lease
     q.status(0.0)
     assert q.alive(4.0) is True and q.alive(5.5) is False
+
+
+def test_about_the_same_follows_the_learner_status():
+    # issue 22: the button stayed hidden because nothing said the learner takes 'same'
+    state = ConsoleState()
+    view = ConsoleView(state, SCEN, 0)
+    poses = np.array([[15.0, 15.0, 0.0], [45.0, 15.0, 0.0]])
+    view.on_path('A', poses, None, 1.0)
+    view.on_path('B', poses[::-1], None, 1.0)
+    view.on_summary({'query_id': 1, 'iteration': 0, 'max_iterations': 3, 'stamp': 1.0,
+                     'A': {'time': 10.0}, 'B': {'time': 30.0}})
+    assert state.snapshot()[1]['query']['equal_answers'] is False
+    view.on_status({'state': 'asking', 'iteration': 0, 'equal_answers': True})
+    doc = state.snapshot()[1]
+    assert doc['query']['equal_answers'] is True and check_answer(doc, 1, 'same') == '1 same'
+    view.on_status({'state': 'asking', 'iteration': 0, 'equal_answers': False})
+    with pytest.raises(AnswerRefused, match='about the same'):
+        check_answer(state.snapshot()[1], 1, 'same')

@@ -89,7 +89,7 @@ class LearnerWatch:
     def __init__(self, node: Node, on_change: Callable[[Optional[bool], str], None],
                  stale_s: float = STALE_S, topic: str = 'query/status') -> None:
         self.presence = Presence(stale_s)
-        self.node, self.on_change = node, on_change
+        self.node, self.on_change, self.topic = node, on_change, topic
         self._said: tuple = ('unset',)
         self.since = time.monotonic()
         try:
@@ -119,7 +119,27 @@ class LearnerWatch:
         self.presence.status(time.monotonic())
         self._check()
 
+    def _prefix(self, info) -> bytes:
+        return bytes(info.endpoint_gid)[:12]       # the DDS participant's GUID prefix
+
+    def _only_in_this_process(self) -> bool:
+        """
+        Return True when every status publisher lives in this process (one participant).
+
+        Within one participant Fast DDS renews a writer's liveliness only when it writes, so a
+        learner in the same process (the in-process tests) lapses between its heartbeats
+        though it is there; it is judged by its presence in the graph instead.
+        """
+        node = self.node
+        pubs = node.get_publishers_info_by_topic(self.topic)
+        own = [self._prefix(e) for e in node.get_subscriptions_info_by_topic(self.topic)
+               if e.node_name == node.get_name() and e.node_namespace == node.get_namespace()]
+        return bool(pubs and own) and all(self._prefix(e) == own[0] for e in pubs)
+
     def _check(self) -> None:
+        p = self.presence
+        if p.leased and p.live_writers == 0 and self._only_in_this_process():
+            p.live_writers = 1
         alive = self.presence.alive(time.monotonic())
         said = (alive, self.presence.reason)
         if said != self._said:

@@ -303,3 +303,80 @@ def test_about_the_same_is_offered_when_the_learner_takes_it():
     finally:
         server.stop()
     assert sent == ['1 same']
+
+
+CONTRAST = """els => els.map(e => {
+  const rgba = (s) => (s.match(/[\\d.]+/g) || []).map(Number);
+  const lum = ([r, g, b]) => {
+    const c = [r, g, b].map(v => { v /= 255; return v <= 0.04045 ? v / 12.92
+                                                  : Math.pow((v + 0.055) / 1.055, 2.4); });
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+  };
+  let bg = null;
+  for (let n = e; n && !bg; n = n.parentElement) {
+    const c = rgba(getComputedStyle(n).backgroundColor);
+    if (c.length >= 3 && (c.length === 3 || c[3] > 0)) bg = c;
+  }
+  bg = bg || [255, 255, 255];
+  const fg = rgba(getComputedStyle(e).color);
+  const [hi, lo] = [lum(fg), lum(bg)].sort((a, b) => b - a);
+  const r = e.getBoundingClientRect();
+  return {id: e.id, ratio: (hi + 0.05) / (lo + 0.05), top: r.top, bottom: r.bottom,
+          left: r.left, right: r.right, opacity: Number(getComputedStyle(e).opacity)};
+})"""
+
+
+def _real_query(equal: bool):
+    """Serve query 3 of the core session (seed 0, run 0), as the learner asks it."""
+    import importlib
+    import sys
+    sys.path.insert(0, str(ARTIFACTS.parent / 'scripts'))
+    shots = importlib.import_module('console_screenshots')
+    from pref_learning_ros.display.console_server import ConsoleServer, ConsoleState
+    from pref_learning_ros.display.console_view import ConsoleView
+    state = ConsoleState()
+    view = ConsoleView(state, SCEN, 0)
+    shots.feed(view, SCEN, 0, 3)
+    view.on_status({'state': 'asking', 'iteration': 2, 'equal_answers': equal,
+                    'max_iterations': 10})
+    view.on_learner(True, '')
+    return ConsoleServer(state, lambda text: None, '127.0.0.1', 0).start()
+
+
+@pytest.mark.parametrize('size', [(390, 844), (1366, 768)], ids=['phone', 'laptop'])
+def test_answer_buttons_are_on_screen_and_readable_at_phone_and_laptop_sizes(size):
+    require()
+    server = _real_query(equal=True)
+    width, height = size
+    try:
+        with browser_context(width, height) as ctx:
+            page = ctx.new_page()
+            page.goto(server.url)
+            _wait_query(page, 3)
+            assert page.evaluate('window.scrollY') == 0
+            buttons = page.eval_on_selector_all('#buttons button.answer', CONTRAST)
+            texts = page.eval_on_selector_all('#progress, #wording, #keys, #regret-help, '
+                                              '#connection, #btn-undo', CONTRAST)
+            names = page.eval_on_selector_all(
+                'svg#map text.zone-name', 'els => els.map(e => [e.textContent, '
+                'e.getBoundingClientRect().height / e.children.length])')
+            keys = page.inner_text('#keys')
+            ARTIFACTS.mkdir(exist_ok=True)
+            page.screenshot(path=str(ARTIFACTS / f'console-{width}x{height}.png'))
+    finally:
+        server.stop()
+    assert [b['id'] for b in buttons] == ['btn-A', 'btn-B', 'btn-same']
+    for b in buttons:                       # whole, on screen, without a scroll
+        assert 0 <= b['top'] < b['bottom'] <= height and 0 <= b['left'] < b['right'] <= width, b
+        assert b['ratio'] >= 4.5 and b['opacity'] == 1, b
+    for t in texts:
+        assert t['ratio'] >= 4.5, t
+    assert names and all(h >= 10 for _, h in names), names      # zone names readable
+    assert all('_' not in text for text, _ in names), names      # display names, not ids
+    for key in ('A', 'B', 'S', 'U'):
+        assert key in keys.split()
+    print(f'\n{width}x{height}: ' + ', '.join(
+        f"{b['id']} y {b['top']:.0f}-{b['bottom']:.0f} contrast {b['ratio']:.2f}:1"
+        for b in buttons) + '; texts ' + ', '.join(
+        f"{t['id']} {t['ratio']:.2f}:1" for t in texts) +
+        f'; zone names {min(h for _, h in names):.1f}-{max(h for _, h in names):.1f} px tall')
