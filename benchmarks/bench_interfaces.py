@@ -9,8 +9,9 @@ and measures per answer (target: median ≤ 20 ms each):
 * action: the same call sent → the goal's next feedback received (the feedback of that answer).
 
 The numbers include both executors and the next query's selection (the learner publishes the
-feedback from inside the answer, after selecting the next query). Prints medians, the 90th
-percentile and the load average (the machine is shared: quote the figures with the load)::
+feedback from inside the answer, after selecting the next query); ``~/status`` calls after the
+session give the round trip alone, and the learner's own answer -> next query time (from
+``query/status``) the work inside. Prints medians, the 90th percentile and the load average (the machine is shared: quote the figures with the load)::
 
     ROS_DOMAIN_ID=11 .venv/bin/python benchmarks/bench_interfaces.py [--answers 40]
 """
@@ -46,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', 11)))
     args = ap.parse_args(argv)
     from pref_learning_interfaces.action import LearnPreference
-    from pref_learning_interfaces.srv import Answer
+    from pref_learning_interfaces.srv import Answer, GetStatus
     env = node_env(args.domain)
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     procs = NodeProcesses(env)
@@ -58,6 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     ex.add_node(node)
     service_ms: list[float] = []
     own = float('nan')
+    status_ms: list[float] = []
     feedback_ms: list[float] = []
     try:
         feedback: list = []
@@ -70,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         def spin_until(done, timeout=60.0):
             end = time.monotonic() + timeout
             while not done() and time.monotonic() < end:
-                ex.spin_once(timeout_sec=0.001)
+                ex.spin_once(timeout_sec=0.05)     # returns as soon as work is ready
             if not done():
                 raise SystemExit(f'bench_interfaces: timed out ({procs.describe_exits()})')
 
@@ -96,6 +98,12 @@ def main(argv: list[str] | None = None) -> int:
                 raise SystemExit(f'bench_interfaces: answer refused: {f.result().reason}')
             service_ms.append(1e3 * (replied[0] - t0))
             feedback_ms.append(1e3 * (feedback[n][0] - t0))
+        get = node.create_client(GetStatus, '/learner/status')
+        for _ in range(20):                     # the round trip alone: no learning work
+            t0 = time.perf_counter()
+            f = get.call_async(GetStatus.Request())
+            spin_until(f.done)
+            status_ms.append(1e3 * (time.perf_counter() - t0))
         spin_until(lambda: status and 'answer_to_query_ms_median' in yaml.safe_load(status[-1]))
         own = yaml.safe_load(status[-1])['answer_to_query_ms_median']
     finally:
@@ -108,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
                      ('~/answer call -> next LearnPreference feedback', feedback_ms)):
         print(f'  {name:48s} median {statistics.median(xs):7.2f} ms   p90 '
               f'{_pct(xs, 0.9):7.2f} ms   (target median <= 20 ms)')
+    print(f'  {"~/status call -> reply (round trip, no learning)":48s} median '
+          f'{statistics.median(status_ms):7.2f} ms')
     print(f"  the learner's own answer -> next query published (query/status) median {own:.2f} ms")
     return 0
 

@@ -58,8 +58,7 @@ def query_summary(query_id: int, iteration: int, max_iterations: int, names: Seq
     doc['differs'] = differs
     doc['answer_with'] = answer_command(answer_topic, 'A')
     doc['answer_this_query_only'] = answer_command(answer_topic, f'{int(query_id)} A')
-    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=1000,
-                          allow_unicode=True)
+    text = dump_yaml(doc, default_flow_style=None, width=1000)
     return String(data=text)
 
 
@@ -150,6 +149,15 @@ def status_line(fields: Mapping[str, Any]) -> String:
     """Format a one-line flow-style YAML mapping, e.g. ``{state: asking, iteration: 3}``."""
     clean = {k: (round(float(v), 6) if isinstance(v, (float, np.floating)) else v)
              for k, v in fields.items()}
-    text = yaml.safe_dump(clean, sort_keys=False, default_flow_style=True, width=100000,
-                          allow_unicode=True)
+    text = dump_yaml(clean, default_flow_style=True, width=100000)
     return String(data=text.strip())
+
+
+# libyaml's emitter when PyYAML has it: the same text as SafeDumper, about 4x faster (the
+# summary and status of every answer were a third of the learner's answer -> query time)
+_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+
+
+def dump_yaml(doc: Any, **style: Any) -> str:
+    """Return ``yaml.safe_dump(doc, sort_keys=False, allow_unicode=True, **style)``, fast."""
+    return yaml.dump(doc, Dumper=_DUMPER, sort_keys=False, allow_unicode=True, **style)

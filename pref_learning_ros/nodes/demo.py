@@ -113,6 +113,7 @@ def run_session(args: argparse.Namespace, scen, pair: int, domain: int, env: dic
     monitor = MonitorNode(scen, args.seed, args.run)
     ex = SingleThreadedExecutor()
     ex.add_node(monitor)
+    monitor.goal = DemoGoal(monitor, args.iterations)   # early: the learner must discover it
     common = {'scenario': args.scenario}
     nodes = NodeProcesses(env, args.log_level, args.exec_dir)
     nodes.start('planner_node', {**common, 'start_goal_pair': pair})
@@ -122,8 +123,7 @@ def run_session(args: argparse.Namespace, scen, pair: int, domain: int, env: dic
     end = time.monotonic() + args.timeout
     try:
         if wait_for_nodes(monitor, ex, nodes, end):
-            monitor.goal = DemoGoal(monitor, args.iterations)      # the LearnPreference action
-            monitor.goal.send(lambda: ex.spin_once(timeout_sec=0.05))
+            monitor.goal.send(lambda: ex.spin_once(timeout_sec=0.05))   # LearnPreference
             nodes.start('user_proxy_node', {**common, 'mode': 'simulated', 'seed': args.seed,
                                             'run': args.run, 'answer_delay': args.think})
             ok = wait_for_session(monitor, ex, nodes, end, args.timeout)

@@ -36,6 +36,8 @@ class LearnerInterfaces:
         self.node = node
         self.ComputePaths = ComputePaths
         self.query_pub = node.create_publisher(Query, 'query/typed', LATCHED)
+        self._query: Any = None
+        self._query_timer: Any = None
         self.services = [node.create_service(Answer, '~/answer', self.on_answer),
                          node.create_service(Undo, '~/undo', self.on_undo),
                          node.create_service(GetStatus, '~/status', self.on_status)]
@@ -77,12 +79,26 @@ class LearnerInterfaces:
                                 s.stop_threshold if s is not None else node.stop_threshold)
 
     def on_query(self, pa: Any, pb: Any, query_id: int, stamp: Any) -> None:
-        """Publish the query just asked on ``query/typed`` (beside the std_msgs topics)."""
+        """
+        Publish the query just asked on ``query/typed`` (beside the std_msgs topics).
+
+        Deferred to the executor's next turn (a one-shot timer): building the typed paths is
+        kept off the answer's reply and the std_msgs query topics, which go out first.
+        """
         node = self.node
+        self._query = (query_id, node.session.iteration, node.session.max_iterations, pa, pb,
+                       stamp)
+        if self._query_timer is None:
+            self._query_timer = node.create_timer(0.0, self._publish_query)
+
+    def _publish_query(self) -> None:
+        node, timer = self.node, self._query_timer
+        self._query_timer = None
+        node.destroy_timer(timer)
+        qid, iteration, budget, pa, pb, stamp = self._query
         equal = status_doc(node).get('equal_answers', True)
-        self.query_pub.publish(typed.query_msg(
-            query_id, node.session.iteration, node.session.max_iterations, node.names, pa, pb,
-            stamp, node.frame_id, bool(equal)))
+        self.query_pub.publish(typed.query_msg(qid, iteration, budget, node.names, pa, pb,
+                                               stamp, node.frame_id, bool(equal)))
 
     # -- the planner as a service -------------------------------------------------------------
     def planners_present(self) -> bool:

@@ -26,6 +26,11 @@ def test_session_over_services_and_action_across_processes(graph, nodes):
     nodes.start('planner_node', {'start_goal_pair': run % 3})
     nodes.start('learner_node', {'seed': seed, 'run': run, 'max_iterations': n})
     c = Client(graph)
+    # the learner must also discover this process's reply readers before it answers: a reply
+    # sent before that is lost (server_is_ready sees one direction only); the typed query
+    # arriving here, then a moment, is that settle
+    assert graph.spin_until(lambda: c.queries, 60), nodes.describe_exits()
+    graph.spin_for(1.0)
     gh = c.send_goal(max_questions=0, stop_threshold=-1.0)
     assert gh.accepted, nodes.describe_exits()
     assert not c.send_goal().accepted                       # one goal at a time
@@ -41,6 +46,7 @@ def test_session_over_services_and_action_across_processes(graph, nodes):
     res = c.result(gh, 20)
     assert res.status == GoalStatus.STATUS_SUCCEEDED
     assert list(res.result.answers) == [f'{k + 1}:{a}' for k, a in enumerate(rec['answers'])]
+    assert graph.spin_until(lambda: len(c.feedback) == n + 3)   # topics: no order with result
     fb = [f.iteration for f in c.feedback]
     assert fb == [0, 1, 0] + list(range(1, n + 1))          # one per answer and per undo
     assert c.status().state == 'done' and not nodes.any_exited()
