@@ -11,7 +11,8 @@ and measures per answer (target: median ≤ 20 ms each):
 The numbers include both executors and the next query's selection (the learner publishes the
 feedback from inside the answer, after selecting the next query); ``~/status`` calls after the
 session give the round trip alone, and the learner's own answer -> next query time (from
-``query/status``) the work inside. Prints medians, the 90th percentile and the load average (the machine is shared: quote the figures with the load)::
+``query/status``) the work inside. Prints medians, the 90th percentile and the load average
+(the machine is shared: quote the figures with the load)::
 
     ROS_DOMAIN_ID=11 .venv/bin/python benchmarks/bench_interfaces.py [--answers 40]
 """
