@@ -8,8 +8,9 @@ with 8 headings, Ω of 200 weights. Each figure is measured in its own process (
 process's peak memory is its own), for the current code and for the code before the map-speed
 work (``test/previous_map_planner.py`` and per-pose ``path_to_msg``), in the same run:
 
-- a new goal -> its first query published, over ROS (planner and learner nodes in one process,
-  a client publishes ``goal_pose`` and waits for the new pair's ``query/summary``);
+- a new goal -> its first query published, over ROS (the learner node and a client in one
+  process, the planner node in another; the client publishes ``goal_pose`` and waits for the
+  new pair's ``query/summary``);
 - ``pref-learning check`` on the scenario (load, lattice, both start-goal pairs' Ω);
 - answer -> next query over ROS on a robot-given pair (client publish -> next
   ``query/summary``; the outputs of each estimate are let out between answers, as a person
@@ -64,30 +65,49 @@ def child_check(scenario: str) -> dict:
     return {'s': time.perf_counter() - t0, 'cpu_s': time.process_time() - c0}
 
 
-def child_ros(scenario: str, goals: int, answers: int, domain: int) -> dict:
-    """Planner + learner + a client in one process: goal -> query, answer -> query."""
+def child_planner(scenario: str) -> None:
+    """Run the planner node in this process (the ROS run's second process)."""
+    from pref_learning_ros.nodes.planner_node import main
+    main(['--ros-args', '-p', f'scenario:={scenario}'])
+
+
+def child_ros(scenario: str, impl: str, goals: int, answers: int, domain: int) -> dict:
+    """Time goals and answers: learner and client here, the planner in its own process."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
     from pref_learning_ros.nodes.learner_node import LearnerNode
-    from pref_learning_ros.nodes.planner_node import PlannerNode
+    planner = subprocess.Popen([sys.executable, os.path.abspath(__file__), '--child', 'planner',
+                                '--impl', impl, '--scenario', scenario],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
     ex = SingleThreadedExecutor(context=ctx)
-    params = [Parameter('scenario', value=scenario)]
-    nodes = [PlannerNode(context=ctx, parameter_overrides=params),
-             LearnerNode(context=ctx, parameter_overrides=params + [
-                 Parameter('max_iterations', value=answers + 5)])]
+    learner = LearnerNode(context=ctx, parameter_overrides=[
+        Parameter('scenario', value=scenario), Parameter('max_iterations', value=answers + 5)])
     client = Client(ctx)
-    for n in nodes + [client]:
+    for n in (learner, client):
         ex.add_node(n)
     try:
-        return session(ex, client, nodes[1], goals, answers)
+        out = session(ex, client, learner, goals, answers)
+        out['planner_rss_mib'] = peak_rss_mib(planner.pid)
+        return out
     finally:
-        for n in nodes + [client]:
+        planner.terminate()
+        planner.wait(30)
+        for n in (learner, client):
             ex.remove_node(n)
             n.destroy_node()
         rclpy.try_shutdown(context=ctx)
+
+
+def peak_rss_mib(pid: int) -> float:
+    """Return a running process's peak resident memory (``VmHWM``), MiB."""
+    with open(f'/proc/{pid}/status') as fh:
+        for line in fh:
+            if line.startswith('VmHWM:'):
+                return int(line.split()[1]) / 1024
+    return float('nan')
 
 
 class Client:
@@ -173,15 +193,18 @@ def main() -> None:
     ap.add_argument('--old-runs', type=int, default=1, help='runs of the previous code')
     ap.add_argument('--goals', type=int, default=3, help='new goals per ROS run')
     ap.add_argument('--answers', type=int, default=20, help='answers per ROS run')
-    ap.add_argument('--child', choices=('check', 'ros'), help=argparse.SUPPRESS)
+    ap.add_argument('--child', choices=('check', 'ros', 'planner'), help=argparse.SUPPRESS)
     ap.add_argument('--impl', choices=('new', 'old'), default='new', help=argparse.SUPPRESS)
     ap.add_argument('--scenario', help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         if args.impl == 'old':
             use_previous()
+        if args.child == 'planner':
+            child_planner(args.scenario)
+            return
         out = (child_check(args.scenario) if args.child == 'check' else
-               child_ros(args.scenario, args.goals, args.answers,
+               child_ros(args.scenario, args.impl, args.goals, args.answers,
                          int(os.environ.get('ROS_DOMAIN_ID', '0'))))
         out['rss_mib'] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         print(json.dumps(out))
@@ -216,8 +239,10 @@ def report(args) -> None:
           f'{median(old["check"], "cpu_s"):8.2f} s')
     print(row('answer -> next query (ROS), median', median(new['ros'], 'answer_ms'),
               median(old['ros'], 'answer_ms'), 'ms', 30, '8.1f'))
-    rss_new = max(r['rss_mib'] for k in new.values() for r in k)
-    rss_old = max(r['rss_mib'] for k in old.values() for r in k)
+    rss_new = max(r.get(key, 0.0) for k in new.values() for r in k
+                  for key in ('rss_mib', 'planner_rss_mib'))
+    rss_old = max(r.get(key, 0.0) for k in old.values() for r in k
+                  for key in ('rss_mib', 'planner_rss_mib'))
     print(row('peak memory, largest process', rss_new, rss_old, 'MiB', 1024, '8.0f'))
     load1 = os.getloadavg()
     print(f'load average (1 min) {load0[0]:.1f} at the start, {load1[0]:.1f} at the end, '

@@ -43,6 +43,7 @@ from pref_learning_ros.environments.map.mask import preference_mask
 from pref_learning_ros.environments.map.pair_journal import (answered, map_key, opened,
                                                              plan_bank, restore, undone)
 from pref_learning_ros.environments.map.scenario import MapScenario
+from pref_learning_ros.environments.map.search import kernel
 from rclpy.node import Node
 from visualization_msgs.msg import MarkerArray
 
@@ -144,6 +145,7 @@ class NavOutputs:
         self.last_ack: Optional[str] = None        # the last pair command applied, as status ack
         self._unshown = False                      # restored pairs: show the query on on_session
         self._planner: Optional[tuple] = None     # ((map, start, goal), its planner)
+        kernel()                                  # compile (or load) the search now, not at a goal
 
     @property
     def scenario(self) -> MapScenario:
@@ -327,10 +329,6 @@ class NavOutputs:
     def _ask(self, q) -> None:
         c = self.contexts
         est = c.estimate()
-        weights_pub = getattr(self.node, 'weights_pub', None)
-        if weights_pub is not None:              # ``plan`` follows: the planner plans this pair
-            weights_pub.publish(matrix_to_msg(est, self.scenario.feature_names, weights_label(
-                len(c.answers), c.active, self.start, self.goal)))
         if q is None:
             self._query_paths = None
             show_done(self.node, c.reason, len(c.answers))
@@ -339,6 +337,10 @@ class NavOutputs:
             pa, pb = b.paths[b.path_of[q.i]], b.paths[b.path_of[q.j]]
             self._query_paths = (pa, pb)
             self._publish_query(pa, pb, q.id)
+        weights_pub = getattr(self.node, 'weights_pub', None)
+        if weights_pub is not None:              # after the query: ``plan`` follows
+            weights_pub.publish(matrix_to_msg(est, self.scenario.feature_names, weights_label(
+                len(c.answers), c.active, self.start, self.goal)))
         self.publish(est, self._query_paths)
 
     # -- outputs ------------------------------------------------------------------------------

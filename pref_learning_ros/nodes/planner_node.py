@@ -15,6 +15,8 @@ from typing import Any, Optional
 from msg_adapters import (decode_request, encode_error, encode_reply, grid_to_msg, matrix_to_msg,
                           msg_to_matrix, path_to_msg, request_label_id, status_line)
 from msg_adapters.limits import MAX_REQUEST_ROWS, MAX_ROWS
+from msg_adapters.path_bytes import path_to_bytes
+from msg_adapters.paths import stamp_to_ns
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
 from pref_learning_ros.core.model import check_weights, Path
@@ -146,7 +148,7 @@ class PlannerNode(GuardedNode):
             self._reject('weights', str(exc))
             return
         stamp = self.get_clock().now().to_msg()
-        self.plan_pub.publish(path_to_msg(path, stamp, self.frame_id))
+        self.plan_pub.publish(path_to_bytes(path, stamp_to_ns(stamp), self.frame_id))
         self.plan_features_pub.publish(matrix_to_msg(path.features, self.names,
                                                      f'plan {tag}'.strip()))
         self.planned += 1
