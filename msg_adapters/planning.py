@@ -1,7 +1,8 @@
 """
 The learner <-> planner protocol: "optimal paths and features for these weights".
 
-Both directions are ``std_msgs/Float64MultiArray`` so that no custom message package is needed.
+Both directions are ``std_msgs/Float64MultiArray``, the topic contract any planner can speak
+without our message package; the same exchange typed is ``ComputePaths`` (``typed.py``).
 Every reply names its request, so replies are matched by id, never by arrival order, and a
 learner served by several planners simply keeps the first reply per id.
 
