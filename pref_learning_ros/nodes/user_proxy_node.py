@@ -37,6 +37,7 @@ from std_msgs.msg import Float64MultiArray, String
 from .common import (choice_param, declare_scenario_streams, describe, guarded, GuardedNode,
                      LATCHED, run_node, trusted, VOLATILE)
 from .operator_mode import OperatorMode
+from .replay import LatchedInputs, QUIET_S
 
 MODES = ('simulated', 'operator')
 USER_MODELS = ('logistic', 'pstep', 'deterministic')
@@ -98,8 +99,10 @@ class UserProxyNode(OperatorMode, GuardedNode):
         self._grid: Optional[tuple[np.ndarray, Any]] = None
         self._map_subs: dict[str, Any] = {}
         self._reader: Optional[threading.Thread] = None
-        self.create_subscription(Float64MultiArray, 'query/features', self.on_features, LATCHED)
-        self.create_subscription(String, 'query/summary', self.on_summary, LATCHED)
+        self.latched = LatchedInputs(self, [
+            (Float64MultiArray, 'query/features', self.on_features, LATCHED),
+            (String, 'query/summary', self.on_summary, LATCHED)])
+        self.create_timer(QUIET_S, self._after_flood)
         if self.mode == 'operator':
             self._start_operator(input_stream)
         self._status(event='ready', mode=self.mode)
@@ -112,8 +115,22 @@ class UserProxyNode(OperatorMode, GuardedNode):
 
     def _reject(self, what: str, reason: str) -> None:
         self.rejected += 1
+        self.latched.junk()
         self.get_logger().warning(f'rejected {what}: {reason}')
         self._status(event='rejected', input=what, reason=reason)
+
+    @guarded('flood recovery')
+    def _after_flood(self) -> None:
+        """Replay the latched inputs when junk came and stopped and the open query waits."""
+        doc = self._summary
+        if self.user is None or not self.latched.due():
+            return
+        if doc is not None and (doc.get('query_id') is None or (
+                doc['query_id'], doc.get('stamp')) in self._answered_keys):
+            return                               # finished, or answered: nothing was lost
+        self.get_logger().info('inputs were rejected and the open query is unanswered: '
+                               'subscribing again to replay the latched query')
+        self.latched.replay()
 
     def _answer(self, qid: int, word: str) -> None:
         text = f'{qid}:{word}'
