@@ -380,3 +380,28 @@ def test_answer_buttons_are_on_screen_and_readable_at_phone_and_laptop_sizes(siz
         for b in buttons) + '; texts ' + ', '.join(
         f"{t['id']} {t['ratio']:.2f}:1" for t in texts) +
         f'; zone names {min(h for _, h in names):.1f}-{max(h for _, h in names):.1f} px tall')
+
+
+def test_a_console_out_of_reach_is_said_and_the_message_clears_on_reconnecting():
+    # issue 22: "not sent: TypeError: Failed to fetch" stayed after reconnecting
+    require()
+    sent: list = []
+    server = _served_query(sent)
+    try:
+        with browser_context() as ctx:
+            page = ctx.new_page()
+            page.goto(server.url)
+            _wait_query(page, 1)
+            ctx.set_offline(True)                      # the console cannot be reached
+            page.click('#btn-A')
+            _wait_true(page, 'document.getElementById("message").textContent'
+                             '.includes("cannot be reached")')
+            assert sent == []
+            ctx.set_offline(False)                     # back: the event stream reconnects
+            _wait_true(page, 'document.getElementById("message").textContent === '
+                             '"Reconnected to the console."')
+            page.click('#btn-A')
+            _wait_true(page, 'window.consoleMetrics.sent.length === 1')
+    finally:
+        server.stop()
+    assert sent == ['1 A']

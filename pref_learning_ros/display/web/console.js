@@ -373,10 +373,31 @@ async function answer(word) {
     }
   } catch (e) {
     setMessage(`Not sent: the console cannot be reached (${e.message || e}). It reconnects by itself; answer again then.`);
+    watchReconnect();
   } finally {
     busy = false;
     showControls(doc);
   }
+}
+
+let reconnectTimer = null;
+function reconnected() {
+  clearInterval(reconnectTimer);
+  reconnectTimer = null;
+  if (document.getElementById('message').textContent.includes('cannot be reached')) {
+    setMessage('Reconnected to the console.', true);
+  }
+}
+
+function watchReconnect() {
+  // ask the console once a second until it answers, then clear the "cannot be reached"
+  if (reconnectTimer) return;
+  reconnectTimer = setInterval(async () => {
+    try {
+      const r = await fetch('state', { headers: { 'X-Console-Token': TOKEN } });
+      if (r.ok) reconnected();
+    } catch (e) { /* still out of reach */ }
+  }, 1000);
 }
 
 function confirmUndo(open) {
@@ -425,8 +446,7 @@ function connect() {
   es.onopen = () => {
     conn.textContent = 'connected to the console';
     metrics.openedAt = metrics.openedAt || Date.now();
-    const msg = document.getElementById('message');
-    if (msg.textContent.includes('cannot be reached')) setMessage('Reconnected to the console.', true);
+    reconnected();
   };
   es.onerror = () => {
     conn.textContent = 'connection to the console lost: reconnecting…';
