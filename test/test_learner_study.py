@@ -91,6 +91,10 @@ def test_promise_table_and_verdict_by_hand():
             {'method': 'regret', 'final_mean': 0.01, 'final_median': 0.0, 'p_vs_default': 0.2},
             {'method': 'entropy', 'final_mean': 0.03, 'final_median': 0.01,
              'p_vs_default': 0.001}]
+    assert verdict(rows, 'lookahead', 'final_median') == \
+        'best (of the computed: regret, entropy)'          # sample-regret missing: said
+    rows.append({'method': 'sample-regret', 'final_mean': 0.05, 'final_median': 0.0,
+                 'p_vs_default': 0.3})
     assert verdict(rows, 'lookahead', 'final_median') == 'best'
     assert verdict(rows, 'lookahead', 'final_mean') == 'tied: `regret` 0.01, p = 0.2'
     rows[1]['p_vs_default'] = 0.01

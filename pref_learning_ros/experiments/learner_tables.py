@@ -221,11 +221,13 @@ def verdict(rows: list[dict[str, Any]], default: str, figure: str) -> str:
     if mine is None or not others:
         return '—'
     best = min(others, key=lambda r: r[figure])
+    missing = [m for m in REFERENCES if m not in {r['method'] for r in others}]
+    among = f" (of the computed: {', '.join(r['method'] for r in others)})" if missing else ''
     if mine[figure] <= best[figure]:
-        return 'best'
+        return 'best' + among
     p = best.get('p_vs_default')
     word = 'tied' if p is not None and p >= 0.05 else 'worse'
-    return f"{word}: `{best['method']}` {_f(best[figure])}, p = {_p(p)}"
+    return f"{word}: `{best['method']}` {_f(best[figure])}, p = {_p(p)}{among}"
 
 
 def main_tables(cells: list[dict[str, Any]], default: str) -> list[str]:
@@ -304,7 +306,7 @@ def render_report(results: dict[str, Any]) -> str:
            'promise holds where at most 10 % of the stopped runs end above τ. γ was chosen on '
            'Mobile-S runs 0–99; runs 100–199 are held out.', '',
            *promise_lines([c for c in cells if c['method'] == default]), '']
-    if len(ablation) > len(REFERENCES) + 1:
+    if any(c in variants for c in ablation):
         out += ["## Ablation: the study's lookahead variants (logistic T = 1)", '',
                 *ablation_table(ablation), '']
     if results.get('reproduction'):
