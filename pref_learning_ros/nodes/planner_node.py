@@ -25,6 +25,7 @@ from pref_learning_ros.environments.map.drawing import drawable_grid
 from std_msgs.msg import Float64MultiArray, String
 
 from .common import describe, guarded, GuardedNode, LATCHED, run_node, trusted, VOLATILE
+from .guard import StatusPacer
 from .nav_outputs import MapInput
 from .nav_pairs import pair_of_label
 from .planner_service import add_planner_service
@@ -62,6 +63,7 @@ class PlannerNode(GuardedNode):
                                                        LATCHED)
         self.map_pub = self.create_publisher(OccupancyGrid, '~/map', LATCHED)
         self.status_pub = self.create_publisher(String, '~/status', LATCHED)
+        self._pacer = StatusPacer(self, self._status_rejected, self.get_logger().warning)
         self.request_sub = self.create_subscription(Float64MultiArray, 'planner/request',
                                                     self.on_request, VOLATILE)
         self.weights_sub = self.create_subscription(Float64MultiArray, 'weights',
@@ -113,7 +115,11 @@ class PlannerNode(GuardedNode):
 
     def _reject(self, what: str, reason: str) -> None:
         self.rejected += 1
-        self.get_logger().warning(f'rejected {what}: {reason}')
+        self._rejection = (what, reason)
+        self._pacer.request(f'rejected {what}: {reason}')   # a burst: one status per 0.1 s
+
+    def _status_rejected(self) -> None:
+        what, reason = self._rejection
         self._status(event='rejected', input=what, reason=reason)
 
     @guarded('planner/request')

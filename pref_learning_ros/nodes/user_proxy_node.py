@@ -36,6 +36,7 @@ from std_msgs.msg import Float64MultiArray, String
 
 from .common import (choice_param, declare_scenario_streams, describe, guarded, GuardedNode,
                      LATCHED, run_node, trusted, VOLATILE)
+from .guard import StatusPacer
 from .operator_mode import OperatorMode
 from .replay import LatchedInputs, QUIET_S
 
@@ -86,6 +87,7 @@ class UserProxyNode(OperatorMode, GuardedNode):
 
         self.answer_pub = self.create_publisher(String, 'query/answer', VOLATILE)
         self.status_pub = self.create_publisher(String, '~/status', LATCHED)
+        self._pacer = StatusPacer(self, self._status_rejected, self.get_logger().warning)
         self.map_topic = dp('map_topic', '', describe(
             "OccupancyGrid to draw the paths on; '': every '*/map' grid on the graph (a "
             'renamed planner keeps its drawing)', read_only=True)).value
@@ -116,7 +118,11 @@ class UserProxyNode(OperatorMode, GuardedNode):
     def _reject(self, what: str, reason: str) -> None:
         self.rejected += 1
         self.latched.junk()
-        self.get_logger().warning(f'rejected {what}: {reason}')
+        self._rejection = (what, reason)
+        self._pacer.request(f'rejected {what}: {reason}')   # a burst: one status per 0.1 s
+
+    def _status_rejected(self) -> None:
+        what, reason = self._rejection
         self._status(event='rejected', input=what, reason=reason)
 
     @guarded('flood recovery')
