@@ -106,11 +106,13 @@ def map_scene(scenario: Any, pair: int = 0) -> Scene:
     cells, res, (ox, oy) = drawable_grid(scenario.grid)
     sg = scenario.start_goal_pairs[pair]
     h, w = cells.shape
+    labels = scenario.display_names()
     return {
         'environment': scenario.environment, 'name': scenario.name,
         'bounds': [ox, oy, ox + w * res, oy + h * res],
         'obstacles': rects_of(cells > 0, res, (ox, oy)),
-        'zones': zone_rects(scenario.grid, scenario.zone_of, scenario.zone_names),
+        'zones': [{**z, 'label': label_of(z['name'], labels)}
+                  for z in zone_rects(scenario.grid, scenario.zone_of, scenario.zone_names)],
         'start': [float(v) for v in sg.start], 'goal': [float(v) for v in sg.goal],
         'lanes': [], 'other': None, 'cell': res,
     }
