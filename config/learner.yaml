@@ -19,6 +19,8 @@
     planner_timeout: 5.0        # s without planner progress before status says waiting: no planner
     answer_timeout: 120.0       # s without an answer before status says waiting (0 = never)
     heartbeat_period: 1.0       # s between status heartbeats
-    session: ''                 # journal answers under this name and resume it ('' = no journal)
+    session: auto               # journal answers and resume them on restart; auto = a name
+                                #   derived from scenario, seed, run, method; '' = no journal
+    journal_repair: false       # true: a damaged journal resumes its readable answers
     journal_folder: ''          # '' = $PREF_LEARNING_STATE or ~/.local/state/pref_learning_ros
     planner_services: ['']      # ComputePaths services asked for Omega too ('' = none)

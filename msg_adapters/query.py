@@ -40,7 +40,7 @@ def _nonzero(names: Sequence[str], f: np.ndarray, decimals: int) -> dict[str, fl
 def query_summary(query_id: int, iteration: int, max_iterations: int, names: Sequence[str],
                   features_a: np.ndarray, features_b: np.ndarray,
                   answer_topic: str = '/query/answer', stamp: Optional[float] = None,
-                  decimals: int = 3) -> String:
+                  decimals: int = 3, equal_answers: Optional[bool] = None) -> String:
     """Short YAML: id, iteration, each path's non-zero features, what differs, how to answer."""
     fa = np.asarray(features_a, dtype=float)
     fb = np.asarray(features_b, dtype=float)
@@ -53,6 +53,8 @@ def query_summary(query_id: int, iteration: int, max_iterations: int, names: Seq
     }
     if stamp is not None:
         doc['stamp'] = round(float(stamp), 9)
+    if equal_answers is not None:              # the learner takes "about the same" answers
+        doc['equal_answers'] = bool(equal_answers)
     doc['A'] = _nonzero(names, fa, decimals)
     doc['B'] = _nonzero(names, fb, decimals)
     doc['differs'] = differs

@@ -4,9 +4,10 @@ import json
 import os
 
 import numpy as np
+from journal_helpers import write_journal
 from pref_learning_ros.core.journal import (check_keys, default_folder, effective, Entry, Journal,
-                                            journal_path, JournalError, PairEntry, path_key,
-                                            VERSION)
+                                            journal_path, JournalDamaged, JournalError,
+                                            mark_path, PairEntry, path_key, VERSION)
 from pref_learning_ros.core.learning import Learner
 from pref_learning_ros.core.session import AnswerRejected, Session
 from pref_learning_ros.environments import load_scenario
@@ -29,6 +30,7 @@ def test_new_journal_writes_a_header_and_reads_back_every_entry(tmp_path):
     for k in (1, 2, 3):
         j.append(_answer(k, k % 2))
     j.append(Entry('undo', 3, time=9.0))
+    j.close()
     again = Journal.open(path, ID)
     assert again.entries == j.entries and not again.torn
     assert [e.query_id for e in again.answers] == [1, 2]
@@ -40,12 +42,16 @@ def test_a_torn_last_line_is_ignored_and_cut_before_the_next_append(tmp_path):
     path = journal_path(tmp_path, 's')
     j = Journal.open(path, ID)
     j.append(_answer(1))
+    ack_after_first = mark_path(path).read_bytes()
     j.append(_answer(2))
+    j.close()
     whole = path.read_bytes()
-    path.write_bytes(whole[:-7])                       # a kill in the middle of a write
+    path.write_bytes(whole[:-7])        # a kill in the middle of a write: before its ack mark
+    mark_path(path).write_bytes(ack_after_first)
     torn = Journal.open(path, ID)
     assert torn.torn and [e.query_id for e in torn.entries] == [1]
     torn.append(_answer(2, 1))
+    torn.close()
     again = Journal.open(path, ID)
     assert not again.torn and [(e.query_id, e.choice) for e in again.entries] == [(1, 0), (2, 1)]
 
@@ -65,14 +71,14 @@ def test_a_corrupt_line_in_the_middle_is_an_error_not_a_silent_skip(tmp_path):
     j = Journal.open(path, ID)
     j.append(_answer(1))
     j.append(_answer(2))
+    j.close()
     lines = path.read_bytes().split(b'\n')
     lines[1] = b'{"kind": "answer", "query_id": "x"'
     path.write_bytes(b'\n'.join(lines))
     before = path.read_bytes()
-    with pytest.raises(JournalError, match='line 2'):
+    with pytest.raises(JournalDamaged, match='line 2'):
         Journal.open(path, ID)
-    lines[1] = json.dumps({'kind': 'answer', 'query_id': 1, 'choice': 7}).encode()
-    path.write_bytes(b'\n'.join(lines))
+    write_journal(path, [{'kind': 'answer', 'query_id': 1, 'choice': 7}])   # checksums fine
     with pytest.raises(JournalError, match='bad journal entry'):
         Journal.open(path, ID)
     path.write_bytes(before)
@@ -180,8 +186,9 @@ def test_pair_entries_round_trip_with_their_lines_and_leave_the_plain_answers(tm
     j = Journal.open(path, ID)
     for e in _mixed():
         j.append(e)
+    j.close()
     again = Journal.open(path, ID)
-    assert again.entries == j.entries and again.header['version'] == VERSION == 2
+    assert again.entries == j.entries and again.header['version'] == VERSION == 3
     assert [e.query_id for e in again.answers] == [1]            # pair lines are not plain
     pairs = again.pairs
     assert [(p.entry.pair, p.line, p.entry.goal) for p in pairs] == [(1, 5, (1.6, 0.8)),
@@ -197,27 +204,34 @@ def test_pair_entries_round_trip_with_their_lines_and_leave_the_plain_answers(tm
 def test_a_torn_pair_line_is_dropped_and_cut_before_the_next_append(tmp_path):
     path = journal_path(tmp_path, 's')
     j = Journal.open(path, ID)
-    for e in _mixed()[:5]:
+    for e in _mixed()[:4]:
         j.append(e)
+    mark = mark_path(path).read_bytes()
+    j.append(_mixed()[4])
+    j.close()
     path.write_bytes(path.read_bytes()[:-11])             # the pair answer's write cut short
+    mark_path(path).write_bytes(mark)                     # ... so it was never acknowledged
     torn = Journal.open(path, ID)
     assert torn.torn and [p.steps for p in torn.pairs] == [[]]
     torn.append(_on_pair('pair_answer', 2, 1))
+    torn.close()
     again = Journal.open(path, ID)
     assert not again.torn and [(n, e.choice) for n, e in again.pairs[0].steps] == [(6, 1)]
 
 
-def test_a_version_1_journal_opens_and_is_upgraded_only_before_its_first_pair_line(tmp_path):
+def test_a_version_1_journal_without_checksums_is_read_and_rewritten_as_version_3(tmp_path):
     path = journal_path(tmp_path, 'old')
     _v1_journal(path)
     old = Journal.open(path, ID)
-    assert old.header['version'] == 1 and old.answers == [] and old.pairs == []
-    old.append(_answer(1, 1))                               # a plain line: still version 1
-    assert json.loads(path.read_text().splitlines()[0])['version'] == 1
+    assert old.header['version'] == 3 and old.answers == [] and old.pairs == []
+    assert old.recovery.upgraded == 1 and 'version-1 journal without checksums' in \
+        old.recovery.text() and len(old.entries) == 2
+    assert json.loads(path.read_text().splitlines()[1])['crc']     # checked from now on
+    old.append(_answer(1, 1))
     old.append(_pair(1))
-    lines = path.read_text().splitlines()
-    assert json.loads(lines[0])['version'] == 2 and len(lines) == 5
+    old.close()
     again = Journal.open(path, ID)
+    assert again.recovery.upgraded is None and again.recovery.text() == '0 lost'
     assert [(e.query_id, e.choice) for e in again.answers] == [(1, 1)]
     assert [p.line for p in again.pairs] == [5] and not path.with_suffix('.journal.tmp').exists()
 
@@ -229,9 +243,9 @@ def test_pair_lines_in_a_version_1_journal_and_unknown_versions_are_refused(tmp_
         fh.write(json.dumps(dict(_pair(1).__dict__)) + '\n')
     with pytest.raises(JournalError, match="line 4: a 'pair' entry in a version-1 journal"):
         Journal.open(path, ID)
-    head = {'format': 'pref_learning_ros.journal', 'version': 3, **ID}
+    head = {'format': 'pref_learning_ros.journal', 'version': 4, **ID}
     path.write_text(json.dumps(head) + '\n')
-    with pytest.raises(JournalError, match='journal version 3, this code reads versions 1, 2'):
+    with pytest.raises(JournalError, match='journal version 4, this code reads versions 1, 2, 3'):
         Journal.open(path, ID)
 
 
@@ -246,10 +260,7 @@ def test_pair_lines_in_a_version_1_journal_and_unknown_versions_are_refused(tmp_
 ])
 def test_misplaced_or_bad_pair_lines_are_refused_naming_the_line(tmp_path, lines, msg):
     path = journal_path(tmp_path, 's')
-    Journal.open(path, ID)
-    with open(path, 'a') as fh:
-        for e in lines:
-            fh.write(json.dumps(e if isinstance(e, dict) else dict(e.__dict__)) + '\n')
+    write_journal(path, [e if isinstance(e, dict) else dict(e.__dict__) for e in lines])
     before = path.read_bytes()
     with pytest.raises(JournalError, match=msg):
         Journal.open(path, ID)
@@ -265,3 +276,4 @@ def test_a_misplaced_append_is_refused_and_not_written(tmp_path):
     with pytest.raises(JournalError, match="plain-session 'undo' after"):
         j.append(Entry('undo', 1))
     assert len(path.read_text().splitlines()) == 2 and len(j.entries) == 1
+    j.close()

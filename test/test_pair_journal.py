@@ -1,7 +1,6 @@
 """Robot-given pairs in the journal: the lines a live pair writes replay to the same contexts."""
 
-import json
-
+from journal_helpers import resign
 import numpy as np
 from pref_learning_ros.core.journal import Journal, journal_path, JournalError
 from pref_learning_ros.core.lookahead import LookaheadLearner, VARIANTS
@@ -71,11 +70,7 @@ def test_a_journaled_session_of_two_pairs_restores_exactly(plain, tmp_path):
 
 
 def _tamper(path, line, **change):
-    lines = path.read_text().splitlines()
-    doc = json.loads(lines[line - 1])
-    doc.update(change)
-    lines[line - 1] = json.dumps(doc)
-    path.write_text('\n'.join(lines) + '\n')
+    resign(path, line, **change)      # re-signed: a misfit to replay, not damage to detect
 
 
 @pytest.fixture

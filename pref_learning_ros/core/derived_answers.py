@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 
 import numpy as np
+from pref_learning_ros.core.model import utility
 from pref_learning_ros.core.users import SimulatedUser
 
 _DOMAIN = b'pref_learning_ros.derived_answer.v1'
@@ -31,7 +32,17 @@ def answer_uniform(seed: int, run: int, query_id: int, features_a: np.ndarray,
 
 
 def derived_choice(user: SimulatedUser, seed: int, run: int, query_id: int,
-                   features_a: np.ndarray, features_b: np.ndarray) -> int:
-    """Return 0 (A) or 1 (B): A when the derived uniform falls below the user's P(A)."""
+                   features_a: np.ndarray, features_b: np.ndarray, equal: bool = True) -> int:
+    """
+    Return 0 (A) or 1 (B): A when the derived uniform falls below the user's P(A).
+
+    A user with ``indifference`` δ > 0 answers 2, "about the same", when the two utilities
+    differ by less than δ (as ``SimulatedUser.choose``), unless ``equal`` is False (the learner
+    does not take such answers): then it answers A or B as a user with δ = 0 would.
+    """
     u = answer_uniform(seed, run, query_id, features_a, features_b)
+    if equal and user.indifference > 0:
+        u_a, u_b = (float(utility(f, user.weights, user.sense)) for f in (features_a, features_b))
+        if abs(u_a - u_b) < user.indifference:
+            return 2
     return 0 if u < user.prob_a(features_a, features_b) else 1

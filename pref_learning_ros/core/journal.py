@@ -1,91 +1,59 @@
 """
-The durable session: an append-only journal of accepted answers (and undos), one JSON a line.
+The durable session: an append-only journal of accepted answers (and undos), one record a line.
 
-ROS-free. The learner writes each accepted answer here (write, flush, fsync) *before* it
-acknowledges it, so a learner killed at any moment restarts with every acknowledged answer.
-The first line is a header naming what the answers belong to (scenario, seed, run, |Ω|, p,
-method, form and a digest of Ω's weights); a journal of another session set-up is refused with
-an error that names the differing keys. A torn last line (a write cut short by a kill) is
-detected, ignored and cut off before the next append; any other unreadable line is an error.
+ROS-free. The learner writes each accepted answer here before it acknowledges it, so a learner
+killed at any moment restarts with every acknowledged answer. The first line is a header naming
+what the answers belong to (scenario, seed, run, |Ω|, p, method, form and a digest of Ω's
+weights); a journal of another session set-up is refused with an error naming the differing
+keys. The entries are in ``core.journal_entries``; the file itself (checksummed, chained
+records written whole, one writer under a lock, the mark of what was acknowledged) in
+``core.journal_file``.
 
-Version 2 adds the robot-given start-goal pairs of a map session: a ``pair`` line when a pair
-opens (``PairEntry``: its poses and digests of its map and paths), then ``pair_answer`` and
-``pair_undo`` lines (``Entry``) for the commands on it. Every plain-session line comes before the
-first pair (once a pair is open, answers go to pairs). A version-1 journal (plain lines only)
-still opens; its header is rewritten as version 2 (whole or not at all) just before its first
-pair line, so a journal older code can read stays readable until it holds what that code would
-drop.
+Opening a journal accounts for every acknowledged record: all of them are read back, or the
+open fails with ``JournalDamaged`` saying how many can be read and how many are lost (with
+``repair``, it keeps the damaged file aside and goes on with the readable ones, and says so).
+A torn last line, or a last line written but never acknowledged, is cut off and said.
+Versions 1 and 2 (no checksums) are read as they are and rewritten as version 3, with a note.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass
 import hashlib
 import json
 import os
 from pathlib import Path
 import re
-from typing import Any, Iterable, Mapping, Optional, Sequence, TYPE_CHECKING
+import time
+from typing import Any, Mapping, Optional, Sequence, TYPE_CHECKING
 
 import numpy as np
+from pref_learning_ros.core.journal_entries import (ANSWER_KINDS, check_entry, effective, Entry,
+                                                    JournaledPair, KINDS, misplaced, PAIR_KINDS,
+                                                    pair_log, PairEntry, VERSION)
+from pref_learning_ros.core.journal_file import (Appender, fsync_dir, JournalBusy,
+                                                 JournalDamaged, JournalError, Mark, record,
+                                                 Scan, scan, write_whole)
 
 if TYPE_CHECKING:                      # annotations only: the journal needs no learner
     from pref_learning_ros.core.bank import Bank
     from pref_learning_ros.core.learning import Answer
     from pref_learning_ros.core.session import Session
 
+__all__ = ['ENV_FOLDER', 'Entry', 'FORMAT', 'Journal', 'JournalBusy', 'JournalDamaged',
+           'JournaledPair', 'JournalError', 'KINDS', 'PAIR_KINDS', 'PairEntry', 'READS',
+           'Recovery', 'SessionNameError', 'VERSION', 'bank_key', 'check_keys',
+           'default_folder', 'digest', 'effective', 'entry_of', 'identity', 'journal_path',
+           'mark_path', 'mismatch', 'pair_log', 'path_key', 'replay_into']
+
 FORMAT = 'pref_learning_ros.journal'
-VERSION = 2                          # the version this code writes
-READS = (1, 2)                       # 1: the plain session only; 2: robot-given pairs too
+READS = (1, 2, 3)          # 1: the plain session; 2: robot-given pairs; 3: checksummed, chained
 ENV_FOLDER = 'PREF_LEARNING_STATE'
 _SESSION_NAME = re.compile(r'^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$')
-# the plain session's commands; 'cancel' (a LearnPreference goal canceled at that query) is a
-# record only: replay ignores it, a resumed learner asks again
-KINDS = ('answer', 'undo', 'cancel')
-PAIR_KINDS = ('pair', 'pair_answer', 'pair_undo')   # robot-given pairs (version 2)
-_ANSWERS = ('answer', 'pair_answer')
 
 
-class JournalError(ValueError):
-    """A journal that cannot be used: foreign, corrupt, or of another session set-up."""
-
-
-@dataclass(frozen=True)
-class Entry:
-    """One journal line: an accepted answer, or the undo of the last one."""
-
-    kind: str                      # 'answer', 'undo'; on a robot-given pair 'pair_answer', ...
-    query_id: int
-    choice: int = -1               # answer: 0 A, 1 B, 2 about the same; undo: -1
-    i: int = -1                    # answer: the bank weights of path A and path B
-    j: int = -1
-    key_a: str = ''                # answer: path_key of path A and path B (checked on resume)
-    key_b: str = ''
-    time: float = 0.0              # wall clock (s since the epoch) when it was accepted
-    source: str = ''               # who sent it (topic, publisher), free text
-
-
-@dataclass(frozen=True)
-class PairEntry:
-    """A robot-given start-goal pair opened: its poses and what was planned for it."""
-
-    kind: str                      # 'pair'
-    pair: int                      # its context number: 1 for the first robot-given pair, ...
-    start: tuple[float, ...]       # start pose (x, y, yaw), map frame
-    goal: tuple[float, ...]        # goal position (x, y)
-    bank_key: str                  # ``bank_key`` of the bank planned for it (checked on resume)
-    map_key: str                   # digest of the map and zones it was planned on
-    time: float = 0.0
-    source: str = ''
-
-
-@dataclass(frozen=True)
-class JournaledPair:
-    """A robot-given pair read back: its opening and its answers and undos, with line numbers."""
-
-    entry: PairEntry
-    line: int                                      # journal line of the opening (header: 1)
-    steps: list[tuple[int, Entry]] = field(default_factory=list)   # (line, pair_answer/undo)
+class SessionNameError(JournalError):
+    """A session name that is not 1-64 of letters, digits, ``_ . -`` (a parameter error)."""
 
 
 def default_folder() -> Path:
@@ -100,8 +68,8 @@ def default_folder() -> Path:
 def journal_path(folder: os.PathLike | str, session: str) -> Path:
     """Return ``<folder>/<session>.journal``; the name is checked so it cannot leave the folder."""
     if not isinstance(session, str) or not _SESSION_NAME.match(session):
-        raise JournalError(f'session name must be 1-64 of letters, digits, _ . - (not starting '
-                           f'with . _ or -), got {session!r}')
+        raise SessionNameError(f'session name must be 1-64 of letters, digits, _ . - (not '
+                               f'starting with . _ or -), got {session!r}')
     return Path(folder).expanduser() / f'{session}.journal'
 
 
@@ -121,173 +89,149 @@ def bank_key(bank: 'Bank') -> str:
     return digest(np.concatenate([np.ravel(bank.features), np.asarray(bank.path_of, float)]))
 
 
-def _line(doc: Mapping[str, Any]) -> bytes:
-    return (json.dumps(doc, sort_keys=True, separators=(',', ':')) + '\n').encode()
-
-
-def _entry(doc: Any, where: str, version: int = VERSION) -> Entry | PairEntry:
-    kind = doc.get('kind') if isinstance(doc, dict) else None
-    if kind not in KINDS + PAIR_KINDS:
-        raise JournalError(f'{where}: not a journal entry')
-    if kind in PAIR_KINDS and version < 2:
-        raise JournalError(f'{where}: a {kind!r} entry in a version-{version} journal (robot-'
-                           'given pairs are journaled from version 2 on)')
-    if kind == 'pair':
-        return _pair_entry(doc, where)
-    try:
-        e = Entry(**doc)
-        if not isinstance(e.query_id, int) or e.query_id < 1:
-            raise TypeError('query_id')
-        if e.kind in _ANSWERS and (e.choice not in (0, 1, 2) or e.i < 0 or e.j < 0):
-            raise TypeError('choice, i or j')
-    except TypeError as exc:
-        raise JournalError(f'{where}: bad journal entry ({exc})') from None
-    return e
-
-
-def _pair_entry(doc: dict, where: str) -> PairEntry:
-    try:
-        e = PairEntry(**doc)
-        start, goal = (tuple(float(v) for v in xs) for xs in (e.start, e.goal))
-        if len(start) != 3 or len(goal) != 2 or not np.all(np.isfinite(start + goal)):
-            raise TypeError('start must be (x, y, yaw) and goal (x, y), finite')
-        if isinstance(e.pair, bool) or not isinstance(e.pair, int) or e.pair < 1:
-            raise TypeError('pair')
-        if not (isinstance(e.bank_key, str) and isinstance(e.map_key, str)):
-            raise TypeError('bank_key or map_key')
-    except (TypeError, ValueError) as exc:
-        raise JournalError(f'{where}: bad journal entry ({exc})') from None
-    return replace(e, start=start, goal=goal)
-
-
-def _misplaced(pairs: int, e: Entry | PairEntry) -> Optional[str]:
-    """Return why ``e`` cannot follow a journal that opened ``pairs`` pairs (None: it can)."""
-    if e.kind in KINDS and pairs:
-        return f'a plain-session {e.kind!r} after robot-given pair {pairs} was opened'
-    if e.kind in PAIR_KINDS[1:] and not pairs:
-        return f'a {e.kind!r} before any robot-given pair was opened'
-    if e.kind == 'pair' and e.pair != pairs + 1:
-        return f'robot-given pair {e.pair} opened after pair {pairs} (expected {pairs + 1})'
-    return None
-
-
-def _read(path: Path) -> tuple[dict[str, Any], list[Entry], int, bool]:
-    """Parse a journal: header, entries, byte length of the good part, torn last line or not."""
-    raw = path.read_bytes()
-    lines = raw.split(b'\n')
-    tail = lines.pop()                   # b'' when the file ends with a newline
-    try:
-        header = json.loads(lines[0]) if lines else None
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        header = None
-    if not isinstance(header, dict) or header.get('format') != FORMAT:
-        raise JournalError(f'{path} is not a {FORMAT} file (foreign or corrupt header)')
-    version = header.get('version')
-    if version not in READS:
-        raise JournalError(f'{path}: journal version {version!r}, this code reads versions '
-                           f'{", ".join(map(str, READS))}')
-    entries: list[Entry | PairEntry] = []
-    good, pairs = len(lines[0]) + 1, 0
-    for n, text in enumerate(lines[1:], start=2):
-        try:
-            doc = json.loads(text)
-        except (json.JSONDecodeError, UnicodeDecodeError):
-            raise JournalError(f'{path}: line {n} is not JSON (corrupt journal)') from None
-        e = _entry(doc, f'{path}: line {n}', version)
-        problem = _misplaced(pairs, e)
-        if problem:
-            raise JournalError(f'{path}: line {n}: {problem} (corrupt journal)')
-        pairs += e.kind == 'pair'
-        entries.append(e)
-        good += len(text) + 1
-    return header, entries, good, bool(tail)
-
-
 def mismatch(header: Mapping[str, Any], want: Mapping[str, Any]) -> list[str]:
     """Return the identity keys whose values differ between a journal header and ``want``."""
     return sorted(k for k in want if header.get(k) != want[k])
 
 
-def effective(entries: Iterable[Entry | PairEntry]) -> list[Entry]:
-    """Return the plain session's answers that stand after applying every undo in order."""
-    out: list[Entry] = []
-    for e in entries:
-        if e.kind == 'answer':
-            out.append(e)
-        elif e.kind == 'undo' and out:
-            out.pop()
-    return out
+@dataclass
+class Recovery:
+    """What opening a journal found and did: records kept and lost, tails cut, upgrades."""
 
+    kept: int = 0                  # records (answers, undos, pairs) read back and kept
+    lost: Optional[int] = 0        # acknowledged records that could not be read (None: unknown)
+    unacked: int = 0               # whole records written but never acknowledged: dropped
+    torn: bool = False             # a torn last line (never acknowledged) was cut off
+    upgraded: Optional[int] = None  # the version of an old journal rewritten as this one
+    damaged_copy: Optional[Path] = None   # where a repaired journal's damaged file was kept
 
-def pair_log(entries: Sequence[Entry | PairEntry]) -> list[JournaledPair]:
-    """Return the robot-given pairs in order, each with every answer and undo given on it."""
-    out: list[JournaledPair] = []
-    for n, e in enumerate(entries, start=2):          # entry k is line k + 2 (header: 1)
-        if e.kind == 'pair':
-            out.append(JournaledPair(e, n))
-        elif e.kind in PAIR_KINDS and out:
-            out[-1].steps.append((n, e))
-    return out
+    def text(self) -> str:
+        """Return what a resume says about the file, e.g. ``0 lost; a torn last line ...``."""
+        out = ['an unknown number lost' if self.lost is None else f'{self.lost} lost']
+        if self.damaged_copy is not None:
+            out.append(f'the damaged journal is kept as {self.damaged_copy}')
+        if self.torn:
+            out.append('a torn last line (never acknowledged) was dropped')
+        if self.unacked:
+            out.append(f'{self.unacked} line(s) written but never acknowledged were dropped')
+        if self.upgraded is not None:
+            out.append(f'a version-{self.upgraded} journal without checksums was read as it '
+                       f'is and rewritten as version {VERSION}')
+        return '; '.join(out)
 
 
 class Journal:
-    """An open journal file; ``Journal.open`` creates it or reads it back."""
+    """An open journal file, locked for this writer; ``Journal.open`` creates or reads it."""
 
     def __init__(self, path: Path, header: dict[str, Any], entries: list[Entry | PairEntry],
-                 torn: bool) -> None:
+                 appender: Appender, recovery: Recovery) -> None:
         self.path = path
         self.header = header
         self.entries = entries
-        self.torn = torn                 # a torn last line was found (and cut off)
+        self.recovery = recovery
+        self._app = appender
+
+    @property
+    def torn(self) -> bool:
+        """Return whether a torn last line was found (and cut off)."""
+        return self.recovery.torn
 
     @classmethod
-    def open(cls, path: os.PathLike | str, identity: Mapping[str, Any]) -> 'Journal':  # noqa: A003
+    def open(cls, path: os.PathLike | str, identity: Mapping[str, Any],  # noqa: A003
+             repair: bool = False) -> 'Journal':
         """
-        Open ``path`` for ``identity`` (JSON-ready mapping): resume it or start it.
+        Open ``path`` for ``identity`` (JSON-ready mapping) as its one writer: resume or start.
 
-        Raises ``JournalError`` (and touches nothing) for a foreign or corrupt file, or for a
-        journal whose header differs from ``identity``.
+        Raises ``JournalBusy`` when another writer holds it, ``JournalDamaged`` when
+        acknowledged records cannot be read back (unless ``repair``: then the damaged file is
+        kept aside and the readable records go on), ``JournalError`` for a foreign file or one
+        of another session set-up; the file is untouched then.
         """
         path = Path(path)
         want = {k: identity[k] for k in sorted(identity)}
-        if not path.exists():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            header = {'format': FORMAT, 'version': VERSION, **want}
-            _write_whole(path, _line(header))   # the header appears whole or not at all
-            return cls(path, header, [], False)
-        header, entries, good, torn = _read(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        mark = Mark(mark_path(path))
+        try:
+            if not path.exists():
+                return cls._start(path, want, mark, repair)
+            return cls._resume(path, want, mark, repair)
+        except BaseException:
+            mark.close()
+            raise
+
+    @classmethod
+    def _start(cls, path: Path, want: dict, mark: Mark, repair: bool) -> 'Journal':
+        held, lost = mark.read(), 0
+        if held and held['records'] > 0:
+            lost = held['records']
+            if not repair:
+                raise JournalDamaged(f'{path} is missing but {lost} of its records were '
+                                     f'acknowledged ({mark.path}): the session is lost; set '
+                                     'journal_repair to start it afresh, or remove the .ack '
+                                     'file too', 0, lost)
+        header = {'format': FORMAT, 'version': VERSION, **want}
+        line, chain = record(header, '')
+        write_whole(path, line)             # the header appears whole or not at all
+        mark.write(0, chain)
+        fsync_dir(path.parent)
+        return cls(path, header, [], Appender(path, len(line), chain, 0, mark),
+                   Recovery(lost=lost))
+
+    @classmethod
+    def _resume(cls, path: Path, want: dict, mark: Mark, repair: bool) -> 'Journal':
+        raw = path.read_bytes()
+        version = _version(raw, path)
+        sc = scan(raw, version >= 3)
+        if not sc.docs:
+            raise JournalDamaged(f'{path}: {sc.problem or "the header is torn"} (the header)',
+                                 0, None)
+        header = sc.docs[0]
         bad = mismatch(header, want)
         if bad:
             shown = ', '.join(f'{k}: journal {header.get(k)!r} vs now {want[k]!r}' for k in bad)
             raise JournalError(f'{path} belongs to another session set-up ({shown}); use '
                                'another session name or remove the file')
-        if torn:
-            with open(path, 'r+b') as fh:
-                fh.truncate(good)
-                fh.flush()
-                os.fsync(fh.fileno())
-        return cls(path, header, entries, torn)
+        rec, keep = _account(path, raw, sc, mark, repair)
+        entries = _entries(path, sc.docs[1:keep + 1], version)
+        if rec.damaged_copy is not None or version < 3:        # rewrite whole, checked
+            header = {**header, 'version': VERSION}
+            data, chain = b'', ''
+            for doc in [header] + sc.docs[1:keep + 1]:
+                line, chain = record(doc, chain)
+                data += line
+            write_whole(path, data)
+            good = len(data)
+        else:
+            good, chain = sc.ends[keep], sc.chains[keep]
+            if good != len(raw):                      # a torn or unacknowledged tail: cut it
+                os.truncate(path, good)
+                _fsync(path)
+        mark.write(keep, chain)
+        return cls(path, header, entries, Appender(path, good, chain, keep, mark), rec)
 
     def append(self, entry: Entry | PairEntry) -> None:
-        """Write one entry durably (write, flush, fsync) before the caller acknowledges it."""
-        _entry(asdict(entry), 'new entry')            # never write what cannot be read back
-        problem = _misplaced(sum(e.kind == 'pair' for e in self.entries), entry)
+        """Write one entry durably (whole, fsync, ack mark) before the caller acknowledges it."""
+        check_entry(asdict(entry), 'new entry')      # never write what cannot be read back
+        problem = misplaced(sum(e.kind == 'pair' for e in self.entries), entry)
         if problem:
             raise JournalError(f'new entry: {problem}')
-        if entry.kind in PAIR_KINDS and self.header.get('version') != VERSION:
-            self._upgrade()
-        with open(self.path, 'ab') as fh:
-            fh.write(_line(asdict(entry)))
-            fh.flush()
-            os.fsync(fh.fileno())
+        self._app.append(asdict(entry))
         self.entries.append(entry)
 
-    def _upgrade(self) -> None:
-        """Rewrite an older journal's header as this version's, whole or not at all."""
-        header = {**self.header, 'version': VERSION}
-        body = self.path.read_bytes().split(b'\n', 1)[1]
-        _write_whole(self.path, _line(header) + body)
-        self.header = header
+    def close(self) -> None:
+        """Close the file and release the session's lock (a dead process releases it too)."""
+        self._app.close()
+        self._app.mark.close()
+
+    def archive(self) -> Path:
+        """Close and move this journal (and its mark) aside as ``<name>.<UTC time>.journal``."""
+        self.close()
+        stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
+        to = self.path.with_name(f'{self.path.stem}.{stamp}{self.path.suffix}')
+        os.replace(mark_path(self.path), mark_path(to))
+        os.replace(self.path, to)
+        fsync_dir(self.path.parent)
+        return to
 
     @property
     def answers(self) -> list[Entry]:
@@ -300,22 +244,82 @@ class Journal:
         return pair_log(self.entries)
 
 
-def _write_whole(path: Path, data: bytes) -> None:
-    """Write ``data`` as ``path`` through a fsynced temporary file and a rename."""
-    tmp = path.with_name(path.name + '.tmp')
-    with open(tmp, 'wb') as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    _fsync_dir(path.parent)
+def mark_path(path: Path) -> Path:
+    """Return the ack mark (and lock) file of journal ``path``: ``<name>.journal.ack``."""
+    return path.with_name(path.name + '.ack')
 
 
-def _fsync_dir(folder: Path) -> None:
+def _version(raw: bytes, path: Path) -> int:
+    """Return the version a journal's first line names; ``JournalError`` if it is none."""
     try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
+        header = json.loads(raw.split(b'\n', 1)[0])
+    except (ValueError, UnicodeDecodeError):
+        header = None
+    if not isinstance(header, dict) or header.get('format') != FORMAT:
+        raise JournalError(f'{path} is not a {FORMAT} file (foreign or corrupt header)')
+    version = header.get('version')
+    if version not in READS:
+        raise JournalError(f'{path}: journal version {version!r}, this code reads versions '
+                           f'{", ".join(map(str, READS))}')
+    return version
+
+
+def _account(path: Path, raw: bytes, sc: Scan, mark: Mark,
+             repair: bool) -> tuple['Recovery', int]:
+    """
+    Compare what was read with what was acknowledged; return the recovery and records to keep.
+
+    Raises ``JournalDamaged`` for any acknowledged record not read back (unless ``repair``).
+    """
+    n = len(sc.docs) - 1
+    rec = Recovery(torn=sc.torn and not sc.problem)
+    if not sc.checked:                        # versions 1, 2: every whole line was acknowledged
+        held, why = {'records': n}, sc.problem
+        rec.upgraded = sc.docs[0].get('version')
+    else:
+        held, why = mark.read(), sc.problem
+    acked = held['records'] if held else None
+    if not why and n and acked is None:
+        why = (f'its ack mark {mark.path} is missing or unreadable, so whether acknowledged '
+               'lines are missing cannot be told')
+    elif not why and acked is not None and acked > n:
+        why = (f'it holds {n} whole record(s) but {acked} were acknowledged: the last '
+               f'{acked - n} were cut off or deleted')
+    elif not why and sc.checked and acked is not None and sc.chains[acked] != held['chain']:
+        why, acked = 'its records are not the ones acknowledged (lines were changed)', None
+    keep = n if acked is None else min(acked, n)
+    rec.kept = keep
+    if not why:
+        rec.unacked = n - keep
+        return rec, keep
+    rec.lost = None if acked is None else acked - keep
+    lost = 'an unknown number' if rec.lost is None else rec.lost
+    text = f'{path}: {why}; {keep} acknowledged record(s) can be read back, {lost} lost'
+    if not repair:
+        raise JournalDamaged(f'{text}; to go on with the readable ones set journal_repair:=true '
+                             '(the damaged file is kept aside)', keep, rec.lost)
+    stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
+    rec.damaged_copy = path.with_name(f'{path.name}.damaged-{stamp}')
+    write_whole(rec.damaged_copy, raw)
+    return rec, keep
+
+
+def _entries(path: Path, docs: Sequence[dict], version: int) -> list[Entry | PairEntry]:
+    """Return the journal entries of verified records (line 2 on); ``JournalError`` if bad."""
+    out: list[Entry | PairEntry] = []
+    pairs = 0
+    for n, doc in enumerate(docs, start=2):
+        e = check_entry(doc, f'{path}: line {n}', version)
+        problem = misplaced(pairs, e)
+        if problem:
+            raise JournalError(f'{path}: line {n}: {problem} (corrupt journal)')
+        pairs += e.kind == 'pair'
+        out.append(e)
+    return out
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDWR)
     try:
         os.fsync(fd)
     finally:
@@ -355,7 +359,7 @@ def identity(**fields: Optional[Any]) -> dict[str, Any]:
 def entry_of(kind: str, a: 'Answer', bank: 'Bank', now: float, source: str) -> Entry:
     """Return the journal entry of an accepted answer (or of its undo) on ``bank``."""
     key = [path_key(bank.paths[bank.path_of[k]].features) for k in (a.i, a.j)]
-    return Entry(kind, a.query_id, a.choice if kind in _ANSWERS else -1, a.i, a.j, key[0],
+    return Entry(kind, a.query_id, a.choice if kind in ANSWER_KINDS else -1, a.i, a.j, key[0],
                  key[1], now, source)
 
 

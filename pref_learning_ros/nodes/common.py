@@ -18,7 +18,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from .guard import (check_params_files, exit_code_of, EXIT_CODES, guarded, init_failure,
                     one_line, report_fault, StartupError, unknown_parameters)
 from .transport import is_loopback_profile, loopback_transport
-from .trust import TopicTrust, trusted
+from .trust import check_patterns, TopicTrust, trusted
 
 __all__ = ['EXIT_CODES', 'GuardedNode', 'LATCHED', 'StartupError', 'VOLATILE', 'choice_param',
            'declare_scenario_streams', 'describe', 'guarded', 'report_fault', 'run_node',
@@ -95,9 +95,10 @@ class GuardedNode(Node):
         params = sorted({getattr(getattr(type(self), a, None), 'trust_param', '')
                          for a in dir(type(self))} - {''})
         for name in params:
-            self.declare_parameter(name, Parameter.Type.STRING_ARRAY, describe(
-                'fnmatch patterns of the fully qualified node names trusted to publish on '
-                "this input, e.g. ['/learner']; empty: anyone", read_only=True))
+            check_patterns(f'parameter {name}', self.declare_parameter(
+                name, Parameter.Type.STRING_ARRAY, describe(
+                    'fnmatch patterns of the fully qualified node names trusted to publish on '
+                    "this input, e.g. ['/learner']; empty: anyone", read_only=True)).value)
 
     def declare_parameter(self, name: str, value: Any = None,
                           descriptor: Optional[ParameterDescriptor] = None,

@@ -17,6 +17,7 @@ import time
 from typing import Any, Callable, Iterable, Optional
 
 from msg_adapters import HistoryError
+from pref_learning_ros.core.journal import JournalError, SessionNameError
 from pref_learning_ros.errors import ScenarioError
 from rclpy.exceptions import ParameterException
 import yaml
@@ -29,6 +30,7 @@ EXIT_CODES = {
     'history': 6,          # the history to replay is not a list of answers
     'startup': 7,          # anything else that stops the node from starting
     'runtime': 8,          # an exception escaped the executor (a bug: callbacks are guarded)
+    'journal': 9,          # the session journal is damaged, held by another learner or foreign
 }
 
 
@@ -56,6 +58,8 @@ def exit_code_of(exc: BaseException) -> int:
         return EXIT_CODES['history']
     if isinstance(exc, ScenarioError):
         return EXIT_CODES['scenario']
+    if isinstance(exc, JournalError) and not isinstance(exc, SessionNameError):
+        return EXIT_CODES['journal']
     if isinstance(exc, (ParameterException, ValueError, TypeError)):
         return EXIT_CODES['parameter']
     return EXIT_CODES['startup']

@@ -37,10 +37,11 @@ from .common import (declare_scenario_streams, describe, guarded, GuardedNode, L
                      run_node, trusted, VOLATILE)
 from .guard import StatusPacer
 from .learner_answer import AnswerTaking
-from .learner_journal import must_resume, open_journal, resume
+from .learner_journal import close_journal, must_resume, open_journal, resume
 from .learner_params import ANSWERS, declare_learner_parameters, REPLIES
 from .learner_services import add_interfaces
-from .learner_support import replay_history, RequestPlan, status_doc, waiting_reason
+from .learner_support import (EQUAL_ANSWERS, replay_history, RequestPlan, status_doc,
+                              waiting_reason)
 from .liveness import STATUS_QOS
 from .nav_outputs import NavOutputs
 
@@ -133,6 +134,16 @@ class LearnerNode(AnswerTaking, GuardedNode):
                                                 message_lost=lost))
         except UnsupportedEventTypeError:       # an rmw without the event: no count
             return self.create_subscription(String, 'query/answer', self.on_answer, ANSWERS)
+
+    def destroy_node(self) -> None:
+        close_journal(self)                     # releases the session's lock
+        super().destroy_node()
+
+    def on_trust_restored(self, topic: str) -> None:
+        """Ask the open query again once ``query/answer`` is trusted again (trust.recover)."""
+        s = self.session
+        if topic == self.answer_sub.topic_name and s is not None and s.current is not None:
+            self._publish_query(s.current)
 
     # -- the journal (nodes/learner_journal.py) ------------------------------------------------
     def _journal(self, kind: str, a: Answer, source: str) -> None:
@@ -302,7 +313,7 @@ class LearnerNode(AnswerTaking, GuardedNode):
         self.summary_pub.publish(query_summary(
             q_id, self.session.iteration if it is None else it, self.max_iterations,
             self.names, pa.features, pb.features, answer_topic=self.answer_sub.topic_name,
-            stamp=stamp_to_sec(stamp)))
+            stamp=stamp_to_sec(stamp), equal_answers=EQUAL_ANSWERS))
         self._t_query = time.monotonic()
 
     def _after_answer(self, t0: Optional[int] = None) -> None:
@@ -314,7 +325,8 @@ class LearnerNode(AnswerTaking, GuardedNode):
                 self.latencies_ms.append(1e-6 * (time.time_ns() - t0))
         else:
             done = {'query_id': None, 'state': 'done', 'reason': s.reason,
-                    'iterations': s.iteration}
+                    'iterations': s.iteration, 'stamp': round(time.time(), 3),
+                    'instance': self.instance}
             self.summary_pub.publish(String(data=yaml.safe_dump(done, sort_keys=False)))
             for pub in (self.path_a_pub, self.path_b_pub):    # no query is shown any more
                 pub.publish(empty_path(self.get_clock().now().to_msg(), self.frame_id))

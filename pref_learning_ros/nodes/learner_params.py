@@ -47,8 +47,11 @@ def declare_learner_parameters(node: Node) -> dict[str, Any]:
         ('planner_name', '', 'accept replies only from this planner node (fully qualified), '
          '"" for any', None),
         ('frame_id', 'map', 'frame of the query paths', None),
-        ('session', '', 'journal answers under this session name and resume it on restart '
-         '("": no journal)', None),
+        ('session', 'auto', 'journal answers under this session name and resume it on '
+         'restart ("auto": a name derived from scenario, seed, run, method and a digest of the '
+         'rest; "": no journal, with a warning)', None),
+        ('journal_repair', False, 'a damaged journal: go on with the records that can be read '
+         '(the damaged file kept aside) instead of refusing to start', None),
         ('journal_folder', '', 'folder of the session journals ("": $PREF_LEARNING_STATE or '
          '~/.local/state/pref_learning_ros)', None),
     ]

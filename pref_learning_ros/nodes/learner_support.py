@@ -13,6 +13,9 @@ from typing import Any, Optional
 import numpy as np
 from pref_learning_ros.core.stopping import promise
 
+from .learner_journal import journal_status
+
+EQUAL_ANSWERS = True               # every learner takes choice 2, "about the same" (learners.md)
 LETTERS = 'AB='                    # status letter of choice 0 (A), 1 (B), 2 (about the same)
 
 
@@ -128,8 +131,8 @@ def status_doc(node: Any) -> dict[str, Any]:
     doc.update({'ack': node.ack, 'accepted': node.accepted, 'rejected': node.rejected,
                 'dropped': node.dropped, 'heartbeat': node.heartbeat,
                 'stamp': round(time.time(), 3), 'instance': node.instance})
-    if node.journal is not None:
-        doc['session'] = node.cfg['session']
+    doc.update(journal_status(node))
+    doc['equal_answers'] = EQUAL_ANSWERS
     if node.latencies_ms:
         doc['answer_to_query_ms'] = round(node.latencies_ms[-1], 3)
         if s is not None and s.done:

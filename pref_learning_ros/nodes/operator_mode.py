@@ -75,6 +75,7 @@ class OperatorMode:
             return
         self._seen.update(status=doc)
         self.watch.heard()
+        self._end_status(doc)                     # a done summary counts once status agrees
 
     def _operator_summary(self, doc: dict) -> None:
         """Take a summary: the query it names is pending unless this publication was answered."""

@@ -22,8 +22,8 @@ import sys
 import threading
 from typing import Any, Optional, TextIO
 
-from msg_adapters import (msg_to_matrix, parse_summary, query_id_of, status_line,
-                          summary_agrees)
+from msg_adapters import (msg_to_matrix, parse_status, parse_summary, query_id_of,
+                          status_line, summary_agrees)
 from msg_adapters.answers import WORD_OF_CHOICE
 from nav_msgs.msg import Path as PathMsg
 import numpy as np
@@ -39,6 +39,7 @@ from .common import (choice_param, declare_scenario_streams, describe, guarded, 
 from .guard import StatusPacer
 from .operator_mode import OperatorMode
 from .replay import LatchedInputs, QUIET_S
+from .session_end import EndCheck
 
 MODES = ('simulated', 'operator')
 USER_MODELS = ('logistic', 'pstep', 'deterministic')
@@ -70,6 +71,10 @@ class UserProxyNode(OperatorMode, GuardedNode):
         self.answer_delay = dp('answer_delay', 0.0, describe(
             'simulated: seconds of "thinking" before each answer is published', lo=0.0,
             hi=3600.0, read_only=True)).value
+        indifference = dp('indifference', 0.0, describe(
+            'simulated: δ, answer "about the same" when the utilities differ by less (and the '
+            'learner takes it; 0: never; the study used 5 on mobile-s, 0.1 on driver)',
+            lo=0.0, hi=1e12, read_only=True)).value
         self.names = scen.feature_names
         self.out = output_stream if output_stream is not None else sys.stdout
         self.answered: set[int] = set()
@@ -83,7 +88,8 @@ class UserProxyNode(OperatorMode, GuardedNode):
             else:
                 w_u = scen.weight_space.sample(st.user, 1)[0]
             self.user = SimulatedUser(w_u, scen.sense,
-                                      make_choice_model(model, temperature, p), st.answers)
+                                      make_choice_model(model, temperature, p), st.answers,
+                                      indifference)
 
         self.answer_pub = self.create_publisher(String, 'query/answer', VOLATILE)
         self.status_pub = self.create_publisher(String, '~/status', LATCHED)
@@ -105,6 +111,9 @@ class UserProxyNode(OperatorMode, GuardedNode):
             (Float64MultiArray, 'query/features', self.on_features, LATCHED),
             (String, 'query/summary', self.on_summary, LATCHED)])
         self.create_timer(QUIET_S, self._after_flood)
+        self.end = EndCheck()                       # a done counts once the status says so
+        if self.mode != 'operator':                 # the operator follows status already
+            self.create_subscription(String, 'query/status', self.on_learner_status, LATCHED)
         if self.mode == 'operator':
             self._start_operator(input_stream)
         self._status(event='ready', mode=self.mode)
@@ -191,7 +200,8 @@ class UserProxyNode(OperatorMode, GuardedNode):
             del self._features[qid]
             self._reject(f'query/features {qid}', 'the features disagree with the summary')
             return
-        choice = derived_choice(self.user, self.seed, self.run, qid, f[0], f[1])
+        choice = derived_choice(self.user, self.seed, self.run, qid, f[0], f[1],
+                                bool(self._summary.get('equal_answers')))
         self._answered_keys.add(key)
         word = WORD_OF_CHOICE[choice]
         if self.answer_delay <= 0:
@@ -218,11 +228,42 @@ class UserProxyNode(OperatorMode, GuardedNode):
         except ValueError as exc:
             self._reject('query/summary', str(exc))
             return
-        self._summary, self._summary_text = doc, msg.data
+        if doc.get('query_id') is None and not self.end.on_done(doc, msg.data):
+            self.get_logger().info('a "done" summary: the session ends once the learner\'s '
+                                   'status says done too')
+            return
+        if doc.get('query_id') is not None:
+            self.end.on_query()
+        self._take_summary(doc, msg.data)
+
+    def _take_summary(self, doc: dict, text: str) -> None:
+        self._summary, self._summary_text = doc, text
         if self.user is not None:
             self._maybe_answer()
             return
         self._operator_summary(doc)
+
+    @guarded('query/status')
+    @trusted('query/status', 'trusted_learners', 'query/status')
+    def on_learner_status(self, msg: String) -> None:
+        """Follow the learner's status in simulated mode, for ``_end_status``."""
+        try:
+            doc = parse_status(msg)
+        except ValueError as exc:
+            self._reject('query/status', str(exc).splitlines()[0])
+            return
+        self._end_status(doc)
+
+    def _end_status(self, doc: dict) -> None:
+        """Let a status confirm a held done summary, or show it forged (``session_end``)."""
+        held = self.end.held
+        verdict = self.end.on_status(doc)
+        if verdict == 'confirmed':
+            self.end.held = None
+            self._take_summary(*held)
+        elif verdict == 'forged':
+            self._reject('query/summary', 'a "done" summary the learner\'s status contradicts '
+                         f"(it asks query {doc.get('query_id')}): ignored")
 
 
 def main(args: Optional[list[str]] = None) -> None:

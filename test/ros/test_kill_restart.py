@@ -8,11 +8,11 @@ idle with a query open, an answer in flight) the session ends equal to the unint
 run (``run_once(..., derived=True)``) and every acknowledged answer survives.
 """
 
-import json
 import subprocess
 import sys
 
 from conftest import DOMAIN_ID
+from journal_helpers import identity_of
 import numpy as np
 from pref_learning_ros.core.journal import Journal, journal_path
 from pref_learning_ros.environments import load_scenario
@@ -158,6 +158,4 @@ def test_sigkill_at_10_random_points_loses_nothing(graph, tmp_path):
 
 def _identity(folder):
     """Return the journal's own identity, to read it back the way the learner does."""
-    with open(journal_path(folder, 'kill')) as fh:
-        head = json.loads(fh.readline())
-    return {k: v for k, v in head.items() if k not in ('format', 'version')}
+    return identity_of(journal_path(folder, 'kill'))

@@ -3,6 +3,7 @@
 import json
 
 from geometry_msgs.msg import PoseStamped
+from journal_helpers import resign
 import msg_adapters.nav as nav
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 import numpy as np
@@ -96,7 +97,7 @@ def test_a_restarted_learner_resumes_its_robot_given_pair(graph, tmp_path):
     lines = journal_path(tmp_path / 'state', 'm').read_text().splitlines()
     kinds = [json.loads(t)['kind'] for t in lines[1:]]
     assert kinds == ['answer', 'pair', 'pair_answer', 'pair_answer', 'pair_undo']
-    assert json.loads(lines[0])['version'] == 2
+    assert json.loads(lines[0])['version'] == 3
     again = m.restart()
     assert graph.spin_until(lambda: again.nav.contexts is not None and
                             '1 robot-given pair(s) restored' in status(m.probe).get('last', ''),
@@ -162,13 +163,10 @@ def test_a_journaled_pair_that_no_longer_fits_is_refused(graph, tmp_path, line, 
     m = Map(graph, tmp_path)
     _pair_session(m)
     path = journal_path(tmp_path / 'state', 'm')
-    lines = path.read_text().splitlines()
-    doc = json.loads(lines[line - 1])
-    doc.update(change)
-    lines[line - 1] = json.dumps(doc)
-    path.write_text('\n'.join(lines) + '\n')
+    graph.remove(m.learner)             # stopped, then edited and signed again: a misfit to
+    resign(path, line, **change)        # replay, not damage to detect
     before = path.read_bytes()
-    again = m.restart()
+    again = m.learner = m.start()
     assert graph.spin_until(lambda: status(m.probe).get('state') == 'failed', timeout=20)
     st = status(m.probe)
     assert reason in st['reason'] and str(path) in st['reason'], st
