@@ -11,4 +11,6 @@
     temperature: 1.0            # logistic: P(A) = sigmoid((u_a - u_b) / T)
     p: 0.85                     # pstep: probability of choosing the better path
     answer_delay: 0.0           # simulated: seconds before each answer is published
+    indifference: 0.0           # simulated: delta, say "same" when |u_a - u_b| < delta and the
+                                #   learner takes it (0 = never; the study: 5 mobile-s, 0.1 driver)
     map_topic: ''               # operator: grid to draw on; '' = every */map grid on the graph

@@ -27,15 +27,16 @@ OFF_WARNING = ("session '': no journal is kept, answers given so far are lost if
                "stops (leave session at 'auto' or give a name to keep them)")
 
 
-def derived_name(ident: dict[str, Any]) -> str:
+def derived_name(ident: dict[str, Any], node: str = '/learner') -> str:
     """
     Return the session name of a set-up: ``<scenario>-s<seed>-r<run>-<method>-<digest>``.
 
-    The digest (8 hex) covers the whole identity (features, |Ω|, p, form, Ω's weights), so two
-    set-ups never share a name; the same set-up restarted always gets the same one.
+    The digest (8 hex) covers the whole identity (features, |Ω|, p, form, Ω's weights) and the
+    learner's fully qualified node name, so two set-ups, or two learners in other namespaces,
+    never share a name; the same learner restarted with the same set-up gets the same one.
     """
     scen = re.sub(r'[^A-Za-z0-9_.-]', '_', str(ident['scenario'])).lstrip('._-')[:20]
-    tag = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:8]
+    tag = hashlib.sha256(json.dumps([ident, node], sort_keys=True).encode()).hexdigest()[:8]
     head = f"{scen or 'scenario'}-s{ident['seed']}-r{ident['run']}-{ident['method']}"
     return f'{head[:55]}-{tag}'
 
@@ -52,7 +53,7 @@ def open_journal(node: Any) -> Optional[Journal]:
                      method=node.method, form=node.form, weights=digest(node.weights))
     auto = name == AUTO
     if auto:
-        name = node.cfg['session'] = derived_name(ident)
+        name = node.cfg['session'] = derived_name(ident, node.get_fully_qualified_name())
     folder = node.cfg['journal_folder'] or default_folder()
     repair = bool(node.cfg['journal_repair'])
     j = Journal.open(journal_path(folder, name), ident, repair)

@@ -72,6 +72,7 @@ def test_the_derived_name_follows_the_set_up_and_fits_a_session_name():
     journal_path('/tmp', name)                           # a valid session name
     assert name == derived_name(dict(ident)) and name != derived_name({**ident, 'p': 0.9})
     assert name != derived_name({**ident, 'run': 8}) and len(name) <= 64
+    assert name == derived_name(ident, '/learner') != derived_name(ident, '/robot2/learner')
 
 
 def test_session_empty_keeps_no_journal_and_says_so(graph):
