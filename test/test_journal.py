@@ -3,8 +3,8 @@
 import json
 import os
 
-import numpy as np
 from journal_helpers import write_journal
+import numpy as np
 from pref_learning_ros.core.journal import (check_keys, default_folder, effective, Entry, Journal,
                                             journal_path, JournalDamaged, JournalError,
                                             mark_path, PairEntry, path_key, VERSION)
