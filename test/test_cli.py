@@ -60,6 +60,9 @@ def test_parallel_jobs_give_the_same_result(tmp_path):
     (['simulate', '--start-goal', '7', '--runs', '1'], 'start-goal pair 7 does not exist'),
     (['check', 'no-such-place'], 'unknown scenario'),
     (['bank', 'build', 'mobile-s', 'no-such-place'], 'unknown scenario'),
+    (['compare', '/no/such/a.json', '/no/such/b.json'], 'cannot read result file'),
+    (['reproduce', '--env', 'no-such-place', '--dry-run'], "cannot reproduce 'no-such-place'"),
+    (['render', '--query', '3', '--out', '/no/such/folder/x.png'], 'folder /no/such/folder'),
 ])
 def test_bad_input_exits_3_with_a_message(argv, message, capsys):
     assert main(argv) == EXIT_INPUT == 3
@@ -78,6 +81,9 @@ def test_bad_input_exits_3_with_a_message(argv, message, capsys):
     (['plan'], 'WEIGHTS is required'),
     (['plan', W19, '--weights', W19], 'give WEIGHTS once'),
     (['bank', 'build'], 'give at least one SCENARIO'),
+    (['compare', 'only-one.json'], 'the following arguments are required: SECOND'),
+    (['reproduce', '--jobs', '-1'], '--jobs must be >= 0'),
+    (['render', '--query', '3'], 'the following arguments are required: --out'),
 ])
 def test_usage_errors_exit_2_with_the_subcommand_usage(argv, message, capsys):
     with pytest.raises(SystemExit) as exc:

@@ -2,9 +2,12 @@
 Both MH walks give the step-by-step sampler's samples bit for bit (``previous_mh``).
 
 Every test runs twice: with the numba-compiled walk (``core.mh_compiled``) and with the numpy
-block walk that ``core.mh`` falls back to without numba.
+block walk that ``core.mh`` falls back to without numba. The step-by-step sampler is the slow
+part, and its samples do not depend on the engine: ``_reference`` computes each case's once and
+both runs compare with it.
 """
 
+import functools
 import itertools
 
 import numpy as np
@@ -26,6 +29,15 @@ def _case(seed: int, d: int, n: int, n_same: int, cone: bool):
     return psi, same, g
 
 
+@functools.lru_cache(maxsize=None)
+def _reference(d: int, n: int, n_same: int, cone: bool, seed: int) -> np.ndarray:
+    """Return the step-by-step sampler's samples of one case (read-only: both engines use them)."""
+    psi, same, g = _case(1000 * d + 10 * n + seed, d, n, n_same, cone)
+    old = previous_mh.mh_samples(psi, d, np.random.default_rng(seed), g, same_rows=same)
+    old.setflags(write=False)
+    return old
+
+
 @pytest.fixture(autouse=True, params=['compiled', 'numpy'])
 def engine(request, monkeypatch):
     """Run the test with the compiled walk, then with the numpy block walk."""
@@ -44,8 +56,7 @@ def test_samples_are_bitwise_the_step_by_step_ones(d, n, n_same, cone):
     for seed in range(3):
         psi, same, g = _case(1000 * d + 10 * n + seed, d, n, n_same, cone)
         new = mh_samples(psi, d, np.random.default_rng(seed), g, same_rows=same)
-        old = previous_mh.mh_samples(psi, d, np.random.default_rng(seed), g, same_rows=same)
-        assert np.array_equal(new, old)
+        assert np.array_equal(new, _reference(d, n, n_same, cone, seed))
 
 
 def test_the_generator_is_left_where_the_step_by_step_sampler_leaves_it():

@@ -13,6 +13,13 @@ def test_an_unknown_job_is_one_line_exit_2():
     assert proc.stderr.startswith('usage: ./run {') and proc.stderr.count('\n') == 1
 
 
+def test_a_bad_option_of_bench_is_a_usage_error_exit_2():
+    proc = subprocess.run(['bash', str(ROOT / 'run'), 'bench', '--nosuch'], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 2 and 'Traceback' not in proc.stderr
+    assert proc.stderr.splitlines()[-1].endswith('error: unrecognized arguments: --nosuch')
+
+
 def test_the_test_job_installs_chromium_in_one_place_and_ci_only_calls_it():
     run = (ROOT / 'run').read_text()
     job = run.split('\n  test)', 1)[1].split(';;', 1)[0]

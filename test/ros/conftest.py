@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import os
+import tempfile
 import time
 from typing import Any, Callable
 
@@ -22,7 +23,8 @@ def worker_domain(env: dict) -> int:
     Return this test process's ``ROS_DOMAIN_ID``: one per pytest-xdist worker.
 
     Worker ``gwK`` takes entry K of ``PREF_LEARNING_TEST_DOMAINS`` (``./run test`` sets it),
-    else ``ROS_DOMAIN_ID + K``; without xdist, ``ROS_DOMAIN_ID`` (or one from the pid).
+    else ``ROS_DOMAIN_ID + K``; without xdist, ``ROS_DOMAIN_ID`` (or one from the pid), so a
+    pytest process started beside the workers (the fuzz campaign) never takes a worker's domain.
 
     >>> worker_domain({'ROS_DOMAIN_ID': '7', 'PYTEST_XDIST_WORKER': 'gw1'})
     8
@@ -30,7 +32,9 @@ def worker_domain(env: dict) -> int:
     30
     """
     base = int(env.get('ROS_DOMAIN_ID') or 40 + os.getpid() % 20)
-    worker = env.get('PYTEST_XDIST_WORKER', 'gw0')
+    worker = env.get('PYTEST_XDIST_WORKER')
+    if worker is None:
+        return base
     k = int(worker[2:]) if worker[2:].isdigit() else 0
     listed = [int(d) for d in env.get('PREF_LEARNING_TEST_DOMAINS', '').split(',') if d.strip()]
     return listed[k] if k < len(listed) else (base + k) % 102
@@ -38,6 +42,8 @@ def worker_domain(env: dict) -> int:
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ['ROS_DOMAIN_ID'] = str(worker_domain(os.environ))  # child processes inherit it
+# the learners' journals go to a folder of this test process, never the user's state folder
+os.environ.setdefault('PREF_LEARNING_STATE', tempfile.mkdtemp(prefix='pref-learning-state-'))
 DOMAIN_ID = int(os.environ['ROS_DOMAIN_ID'])
 
 if os.environ.get('CI'):

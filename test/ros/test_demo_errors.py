@@ -61,6 +61,7 @@ def test_a_node_that_dies_at_once_ends_the_demo_at_once(tmp_path):
 def test_each_xdist_worker_has_a_domain_of_its_own():
     """``./run test`` runs two workers at once: their ROS tests must never hear each other."""
     assert worker_domain({'ROS_DOMAIN_ID': '7'}) == 7
+    assert worker_domain({'ROS_DOMAIN_ID': '9', 'PREF_LEARNING_TEST_DOMAINS': '7,8'}) == 9
     assert worker_domain({'ROS_DOMAIN_ID': '7', 'PYTEST_XDIST_WORKER': 'gw1'}) == 8
     listed = {'PREF_LEARNING_TEST_DOMAINS': '7,30', 'ROS_DOMAIN_ID': '7'}
     assert [worker_domain({**listed, 'PYTEST_XDIST_WORKER': f'gw{k}'}) for k in range(3)] == \
