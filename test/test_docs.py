@@ -147,3 +147,10 @@ def test_no_figure_in_the_docs_without_the_command_that_made_it():
             near = '\n'.join(lines[max(0, k - 12):end + 4])
             assert COMMAND.search(near), \
                 f'{page.name}:{k + 1}: a figure without the command that made it nearby'
+
+
+def test_the_answer_queue_depth_in_the_docs_is_the_learner_s():
+    from pref_learning_ros.nodes.learner_params import ANSWERS
+    row = next(line for line in (DOCS / 'nodes.md').read_text().splitlines()
+               if line.startswith('| `query/answer` |'))
+    assert f'subscription keeps {ANSWERS.depth}' in row
