@@ -6,6 +6,7 @@ from pref_learning_ros.core.metrics import weight_error
 from pref_learning_ros.environments import load_scenario
 from pref_learning_ros.experiments.simulation import run_once, SimulationConfig, true_weights
 from pref_learning_ros.nodes.learner_action import CANCELED
+from pref_learning_ros.nodes.common import LATCHED
 from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 import pytest
@@ -40,7 +41,7 @@ class Client:
         self.action = ActionClient(self.node, LearnPreference, f'{learner}/learn')
         self.feedback = []
         self.queries = []
-        self.node.create_subscription(Query, 'query/typed', self.queries.append, 10)
+        self.node.create_subscription(Query, 'query/typed', self.queries.append, LATCHED)
 
     def call(self, client, req):
         assert self.graph.spin_until(client.service_is_ready)
