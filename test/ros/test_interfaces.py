@@ -5,8 +5,8 @@ import json
 from pref_learning_ros.core.metrics import weight_error
 from pref_learning_ros.environments import load_scenario
 from pref_learning_ros.experiments.simulation import run_once, SimulationConfig, true_weights
-from pref_learning_ros.nodes.learner_action import CANCELED
 from pref_learning_ros.nodes.common import LATCHED
+from pref_learning_ros.nodes.learner_action import CANCELED
 from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 import pytest
