@@ -168,16 +168,17 @@ def test_stop_and_its_promise():
     assert stop_reason(Paper(), 0.1) is None
 
 
-def test_the_stop_reads_a_tempered_posterior_by_hand():
+@pytest.mark.parametrize('prior', [None, (0.5, 0.3, 0.2)])
+def test_the_stop_reads_a_tempered_posterior_by_hand(prior):
     """P(error > τ) of the stop: prior × likelihood^γ over the particles, then the weights."""
     bank = small_bank(n=30, seed=9)
-    st = VARIANTS['lookahead']
+    st = LookaheadSettings(**{**VARIANTS['lookahead'].__dict__, 'lapse_prior': prior})
     lr = LookaheadLearner(bank, st)
     user = SimulatedUser(bank.weights[4], bank.sense, PStepUser(0.9), np.random.default_rng(5))
     for _ in range(4):
         q = lr.select()
         lr.answer(q.id, user.choose(*lr.query_features(q)))
-    prior = np.log(np.array(st.lapse_prior))
+    prior = 0.0 if st.lapse_prior is None else np.log(np.array(st.lapse_prior))
     loglik = np.zeros((bank.size, len(st.temperatures), len(st.lapses)))
     u = bank.utilities
     for a in lr.history:

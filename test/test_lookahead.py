@@ -267,7 +267,7 @@ def test_methods_registered():
     assert DEFAULT_METHOD == 'lookahead' and LOOKAHEAD_METHODS == (DEFAULT_METHOD,) + STUDY_METHODS
     assert not set(STUDY_METHODS) & set(ALL_METHODS) and len(STUDY_METHODS) == 12
     st = VARIANTS[DEFAULT_METHOD]
-    assert st.lapses == (0.0, 0.02, 0.05, 0.15, 0.3, 0.6) and sum(st.lapse_prior) == 1.0
+    assert st.lapses == (0.0, 0.05, 0.15) and st.lapse_prior is None and st.stop_temper == 0.35
 
 
 def test_candidate_pairs_never_offer_a_path_without_a_weight():

@@ -352,10 +352,10 @@ class LookaheadLearner:
         self._pending = None
 
 
-# the default's lapse grid and prior: most answers careful (0.6 of the prior on ε ≤ 0.02), up
-# to the p-step users at p = 0.85 and 0.7 (ε = 0.3, 0.6); chosen on Mobile-S (docs/learners.md)
-LAPSES = (0.0, 0.02, 0.05, 0.15, 0.3, 0.6)
-LAPSE_PRIOR = (0.3, 0.3, 0.15, 0.1, 0.1, 0.05)
+# the default's lapse grid: flat over {0, 0.05, 0.15}; of the grids tried on Mobile-S it was
+# best or within 0.003 for every user, and the one that kept Driver's hardest user (run 117,
+# docs/learners.md "Choosing the noise grid")
+LAPSES = (0.0, 0.05, 0.15)
 # the stop reads the answers at 0.35 of their weight: the largest γ of {0.45, 0.4, 0.35} whose
 # promise held for every user tried at every τ on Mobile-S runs 0–99 (docs/learners.md)
 STOP_TEMPER = 0.35
@@ -364,7 +364,7 @@ STOP_TEMPER = 0.35
 # the learner study's variants (methods.STUDY_METHODS), which the CLI and the node do not offer
 VARIANTS: dict[str, LookaheadSettings] = {
     'lookahead': LookaheadSettings(top_paths=100, kernel='pruned', lapses=LAPSES,
-                                   lapse_prior=LAPSE_PRIOR, stop_temper=STOP_TEMPER),
+                                   stop_temper=STOP_TEMPER),
     'lookahead-top30': LookaheadSettings(),
     'lookahead-told': LookaheadSettings(temperatures=(1.0,), nu=0.0),
     'lookahead-nu0': LookaheadSettings(nu=0.0),
