@@ -32,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Optional
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
@@ -142,6 +143,10 @@ def session(ex, client, learner, goals: int, answers: int) -> dict:
     """Wait for Ω, then time each new goal's first query and each answer's next query."""
     assert spin_until(ex, lambda: learner.session is not None, 900), 'Ω was not built'
     spin_until(ex, lambda: client.goal_pub.get_subscription_count() > 0, 30)
+    first = learner.session.current.id          # the file pair's query: its summary came first
+    assert spin_until(ex, lambda: any(d.get('query_id') == first for _, d in client.summaries),
+                      60), 'the first query was not published'
+    spin_until(ex, lambda: False, 0.5)
     goal_s, goal_cpu, answer_ms = [], [], []
     for k in range(goals):
         msg = client.PoseStamped()
@@ -152,18 +157,28 @@ def session(ex, client, learner, goals: int, answers: int) -> dict:
         client.goal_pub.publish(msg)
         assert spin_until(ex, lambda: learner.nav.contexts is not None and
                           learner.nav.contexts.active == k + 1 and
-                          len(client.summaries) > n, 600), f'goal {k} was not asked about'
-        goal_s.append(client.summaries[-1][0] - t0)
+                          arrived(client, n, learner) is not None, 600), f'goal {k} not asked'
+        goal_s.append(arrived(client, n, learner) - t0)
         goal_cpu.append(time.process_time() - c0)      # CPU of every thread of the process
         spin_until(ex, lambda: False, 0.6)             # its mask, plan and markers go out
     for k in range(answers):
         q = learner.nav.contexts.current
         n, t0 = len(client.summaries), time.monotonic()
         client.answer_pub.publish(client.String(data=f'{q.id} {"AB"[k % 2]}'))
-        assert spin_until(ex, lambda: len(client.summaries) > n, 60), f'answer {k} unanswered'
-        answer_ms.append(1e3 * (client.summaries[-1][0] - t0))
+        assert spin_until(ex, lambda: arrived(client, n, learner) is not None, 60), \
+            f'answer {k} unanswered'
+        answer_ms.append(1e3 * (arrived(client, n, learner) - t0))
         spin_until(ex, lambda: False, 0.6)
     return {'goal_s': goal_s, 'goal_cpu_s': goal_cpu, 'answer_ms': answer_ms}
+
+
+def arrived(client, n: int, learner) -> Optional[float]:
+    """Return when the summary of the active pair's open query came (after the n-th), or None."""
+    q = learner.nav.contexts.current if learner.nav.contexts is not None else None
+    for t, doc in client.summaries[n:]:
+        if q is not None and doc.get('query_id') == q.id:
+            return t
+    return None
 
 
 def run_child(args, kind: str, impl: str, *extra: str) -> dict:
