@@ -356,8 +356,8 @@ class LookaheadLearner:
 # best or within 0.003 for every user, and the one that kept Driver's hardest user (run 117,
 # docs/learners.md "Choosing the noise grid")
 LAPSES = (0.0, 0.05, 0.15)
-# the stop reads the answers at 0.35 of their weight: the largest γ of {0.45, 0.4, 0.35} whose
-# promise held for every user tried at every τ on Mobile-S runs 0–99 (docs/learners.md)
+# the stop reads the answers at 0.35 of their weight: chosen with the wider lapse grid on
+# Mobile-S runs 0–99; with this grid its promise fails in a few cells (docs/learners.md)
 STOP_TEMPER = 0.35
 
 # one LookaheadSettings per method name of methods.LOOKAHEAD_METHODS: the public default, then
