@@ -92,6 +92,11 @@ def session(graph, tmp_path):
     assert graph.spin_until(lambda: _events(probe, 'planner/status', 'map'), timeout=20)
     assert graph.spin_until(lambda: _status(probe, 'query/status').get('state') == 'asking',
                             timeout=30)
+    # the learner takes the latched map and mask on its own time: once both are in, a test's
+    # own input is the last event on its status (else a late 'map ...' note can follow it)
+    inputs = learner.nav.map_input
+    assert graph.spin_until(lambda: inputs.live and inputs._mask is not None, timeout=30)
+    graph.spin_for(0.3)
     return graph, scen, served, probe, learner, map_pub
 
 
