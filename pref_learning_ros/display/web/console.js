@@ -11,7 +11,10 @@ const metrics = { latencies: [], drawn: [], sent: [], learner: [] };
 window.consoleMetrics = metrics;
 let doc = {};
 let drawnKey = null;
-let busy = false;
+// the query whose answer is on its way (null: none); an answer to the next query is not held
+// back by it: the learner often asks the next one before the console has its acknowledgement
+let busyQid = null;
+let sendSeq = 0;
 let pxUnit = 1;                         // one screen pixel in map units (set per drawing)
 let refusedWhileGone = false;
 let undoFor = null;                     // the undo the confirmation asks about
@@ -263,13 +266,13 @@ function showControls(d) {
   for (const k of ['A', 'B', 'same']) {
     // while the learner is gone a click is refused with a message, so they stay clickable
     const b = document.getElementById(`btn-${k}`);
-    b.disabled = (!ask && !gone) || busy;
+    b.disabled = (!ask && !gone) || (busyQid !== null && !!q && busyQid === q.id);
     b.classList.toggle('off', gone);
   }
   document.getElementById('btn-same').hidden = !same;
   document.getElementById('keys-same').hidden = !same;
   const canUndo = d.undo_id != null && !gone;
-  document.getElementById('btn-undo').disabled = !canUndo || busy;
+  document.getElementById('btn-undo').disabled = !canUndo || busyQid !== null;
   if (d.undo_id !== undoFor) confirmUndo(false);   // the answer it named is no longer the last
   document.getElementById('undo-question').textContent =
     `Undo your answer to query ${d.undo_id}? The learner asks it again.`;
@@ -349,7 +352,6 @@ const WORDS = { A: 'A is better', B: 'B is better', same: 'about the same', undo
 
 async function answer(word) {
   const d = doc;
-  if (busy) return;
   if (learnerGone(d)) {
     refusedWhileGone = true;
     setMessage(`Not sent: ${d.learner.reason || 'the learner is not running'}. Answer again when it is back.`);
@@ -357,7 +359,12 @@ async function answer(word) {
   }
   const qid = word === 'undo' ? d.undo_id : (d.query && !d.done ? d.query.id : null);
   if (qid == null) return;
-  busy = true;
+  if (busyQid !== null && (busyQid === qid || word === 'undo')) {
+    setMessage(`Still sending the answer to query ${busyQid}: wait for it to be taken.`, true);
+    return;
+  }
+  const seq = ++sendSeq;
+  busyQid = qid;
   showControls(d);
   setMessage(`Sending "${WORDS[word]}" for query ${qid}…`, true);
   try {
@@ -365,17 +372,18 @@ async function answer(word) {
       headers: { 'Content-Type': 'application/json', 'X-Console-Token': TOKEN },
       body: JSON.stringify({ query_id: qid, answer: word }) });
     const body = await r.json();
-    if (r.ok) {
-      metrics.sent.push(body.sent);
-      setMessage(`Taken: "${WORDS[word]}" for query ${qid}.`, true);
-    } else {
-      setMessage(`Not taken: ${body.error}`);
+    if (r.ok) metrics.sent.push(body.sent);
+    if (seq === sendSeq) {        // a later answer's message is not overwritten by this one's
+      if (r.ok) setMessage(`Taken: "${WORDS[word]}" for query ${qid}.`, true);
+      else setMessage(`Not taken: ${body.error}`);
+    } else if (!r.ok) {
+      setMessage(`Not taken: ${body.error} (query ${qid})`);
     }
   } catch (e) {
     setMessage(`Not sent: the console cannot be reached (${e.message || e}). It reconnects by itself; answer again then.`);
     watchReconnect();
   } finally {
-    busy = false;
+    if (busyQid === qid) busyQid = null;
     showControls(doc);
   }
 }
