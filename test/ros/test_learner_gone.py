@@ -4,8 +4,9 @@ The learner killed mid-session: each operator client says so within a second.
 Neither client takes an answer it cannot deliver, and each carries on by itself after the
 learner restarts.
 
-The learner runs as a process of its own (SIGKILL is a real kill), journaling its answers
-under a session name; the planner and the client (the browser console, or the terminal
+The learner runs as a process of its own (SIGKILL is a real kill) with default settings: no
+``session`` is given, so it journals under the name it derives, in the state folder
+(``$PREF_LEARNING_STATE``, here the test's own), and the restart resumes that; the planner and the client (the browser console, or the terminal
 operator of ``user_proxy_node``) run in this process. Each test prints how long its client
 took to say that the learner was gone.
 """
@@ -37,13 +38,12 @@ def _p(**kw):
 
 
 class LearnerProcess:
-    """``learner_node`` as a process, journaling under one session; kill and restart it."""
+    """``learner_node`` as a process with default journaling; kill and restart it."""
 
     def __init__(self, folder, logs, iterations: int = 6) -> None:
         self.params = {'scenario': 'mobile-s', 'seed': 0, 'run': 0,
-                       'max_iterations': iterations, 'session': 'gone',
-                       'journal_folder': str(folder)}
-        self.logs, self.n, self.proc = logs, 0, None
+                       'max_iterations': iterations}
+        self.folder, self.logs, self.n, self.proc = folder, logs, 0, None
         self.start()
 
     def start(self) -> None:
@@ -52,8 +52,8 @@ class LearnerProcess:
                '--log-level', 'warn'] + [a for k, v in self.params.items()
                                          for a in ('-p', f'{k}:={v}')]
         with open(self.logs / f'learner-{self.n}.log', 'w') as out:
-            self.proc = subprocess.Popen(cmd, env=node_env(DOMAIN_ID), stdout=out,
-                                         stderr=subprocess.STDOUT)
+            env = dict(node_env(DOMAIN_ID), PREF_LEARNING_STATE=str(self.folder))
+            self.proc = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
 
     def kill(self) -> tuple[float, float]:
         """SIGKILL the learner; return the moment it was killed (monotonic, wall clock)."""
@@ -128,10 +128,12 @@ def test_the_page_says_the_learner_is_gone_and_resumes_after_a_restart(session):
         assert page.inner_text('#message').startswith('Not sent: the learner has stopped')
         assert console.sent == sent
 
-        learner.start()                                      # default settings + the session
+        learner.start()                                      # default settings again
         page.wait_for_selector('body[data-learner="alive"]', timeout=TIMEOUT_S * 1000)
         _until(lambda: _answers(console) == 'AB' and page.get_attribute(
             'body', 'data-query') == '3', what='query 3 asked again')
+        status = console.state.snapshot()[1]['status']
+        assert (status.get('replayed'), status.get('lost')) == (2, 0), status  # and says so
         assert page.inner_text('#gone') == '' and not page.is_visible('#gone')
         page.click('#btn-B')
         page.wait_for_selector('body[data-query="4"]', timeout=TIMEOUT_S * 1000)
@@ -173,6 +175,8 @@ def test_the_terminal_says_the_learner_is_gone_and_resumes_after_a_restart(sessi
         learner.start()
         _until(lambda: seen('the learner is back'), what='back')
         _until(lambda: seen('=== query 3 ===', 2), what='query 3 asked again')
+        status = user._seen.snapshot()[1]['status']
+        assert (status.get('replayed'), status.get('lost')) == (2, 0), status  # and says so
         type_line('b')
         _until(lambda: seen("the learner took '3 B'"), what='3 B taken')
         assert user._seen.snapshot()[1]['status'].get('answers') == 'ABB'
