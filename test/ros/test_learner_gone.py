@@ -6,8 +6,9 @@ learner restarts.
 
 The learner runs as a process of its own (SIGKILL is a real kill) with default settings: no
 ``session`` is given, so it journals under the name it derives, in the state folder
-(``$PREF_LEARNING_STATE``, here the test's own), and the restart resumes that; the planner and the client (the browser console, or the terminal
-operator of ``user_proxy_node``) run in this process. Each test prints how long its client
+(``$PREF_LEARNING_STATE``, here the test's own), and the restart resumes that. The planner and
+the client (the browser console, or the terminal operator of ``user_proxy_node``) run in this
+process. Each test prints how long its client
 took to say that the learner was gone.
 """
 
