@@ -23,6 +23,7 @@ import argparse
 import os
 import statistics
 import sys
+import tempfile
 import time
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
@@ -50,6 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     from pref_learning_interfaces.action import LearnPreference
     from pref_learning_interfaces.srv import Answer, GetStatus
     env = node_env(args.domain)
+    # a fresh session each run: the learner journals by default, and a journal left by an
+    # earlier run of the same set-up would be resumed (or, finished, leave nothing to ask)
+    env['PREF_LEARNING_STATE'] = tempfile.mkdtemp(prefix='bench-interfaces-state-')
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     procs = NodeProcesses(env)
     procs.start('planner_node', {})
