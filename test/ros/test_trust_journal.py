@@ -13,29 +13,17 @@ from pref_learning_ros.core.methods import DEFAULT_METHOD
 from pref_learning_ros.environments import load_scenario
 from pref_learning_ros.experiments.simulation import run_once, SimulationConfig
 from pref_learning_ros.nodes.learner_journal import derived_name
-from pref_learning_ros.nodes.learner_node import LearnerNode
 from pref_learning_ros.nodes.planner_node import PlannerNode
 from pref_learning_ros.nodes.user_proxy_node import UserProxyNode
 from probe import Probe, query_status as status
 import pytest
 from rclpy.node import Node
-from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import String
+from test_reliability import _p, learner, TOPICS  # the same learner set-up
 import yaml
 
 SCEN = load_scenario('mobile-s')
 NAMES = SCEN.feature_names
-TOPICS = {'query/answer': String, 'query/status': String, 'query/summary': String,
-          'query/features': Float64MultiArray}
-FAST = {'heartbeat_period': 0.1}
-
-
-def _p(**kw):
-    return [Parameter(k, value=v) for k, v in kw.items()]
-
-
-def learner(graph, **kw):
-    return graph.add(LearnerNode, parameter_overrides=_p(**{**FAST, **kw}))
 
 
 def _session(graph, probe, n, **kw):
